@@ -16,7 +16,7 @@ install: $(STAMP)
 
 ## Plan a bundled blocksworld problem with Fast Downward and print the plan.
 run: $(STAMP)
-	$(BIN)/psalmv plan app/data/blocksworld-domain.pddl app/data/blocksworld-p01.pddl
+	$(BIN)/psalmv plan benchmarks/pddl/blocksworld/domain.pddl benchmarks/pddl/blocksworld/p01.pddl
 
 ## The whole suite: lint, types, tests.
 test: $(STAMP) lint typecheck

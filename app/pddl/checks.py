@@ -89,14 +89,14 @@ def used_requirements(domain: Domain) -> list[str]:
     for action in domain.actions:
         for node, _ in formula_nodes(action.precondition):
             used |= _formula_requirement(node)
-        for node, _ in effect_nodes(action.effect):
-            match node:
+        for effect_node, _ in effect_nodes(action.effect):
+            match effect_node:
                 case When() | ForallEffect():
                     used.add(":conditional-effects")
                 case Increase(function=FunctionTerm(name=name)):
                     used.add(":action-costs" if name == TOTAL_COST else ":numeric-fluents")
-                case _:
-                    used |= _formula_requirement(node)  # type: ignore[arg-type]
+                case Atom() | Equals() | Not() | Or() | Imply() | Exists() | Forall():
+                    used |= _formula_requirement(effect_node)
     order = [
         ":strips",
         ":typing",

@@ -16,7 +16,9 @@ class PDDLError(Exception):
 
 
 class PDDLSyntaxError(PDDLError):
-    def __init__(self, message: str, line: int, column: int, context: str, source: str = "") -> None:
+    def __init__(
+        self, message: str, line: int, column: int, context: str, source: str = ""
+    ) -> None:
         self.message = message
         self.line = line
         self.column = column

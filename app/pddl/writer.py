@@ -207,4 +207,3 @@ def write_task(domain: Domain, problem: Problem) -> tuple[str, str]:
 
 def write_plan(plan: Plan) -> str:
     return "".join(f"{step}\n" for step in plan.steps)
-

@@ -153,7 +153,9 @@ def test_missing_requirements_are_inferred_with_a_warning() -> None:
 
 
 def test_adl_covers_its_parts_without_warning() -> None:
-    text = BLOCKS.replace(":strips", ":adl").replace("(clear ?x) (ontable", "(not (clear ?x)) (ontable")
+    text = BLOCKS.replace(":strips", ":adl").replace(
+        "(clear ?x) (ontable", "(not (clear ?x)) (ontable"
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("error", PDDLWarning)
         domain = parse_domain(text)
@@ -196,7 +198,11 @@ def test_fragments() -> None:
         )
     )
     assert parse_effect("(and (holding ?x) (not (clear ?x)) (when (p) (q)))") == AndEffect(
-        (Add(Atom("holding", ("?x",))), Delete(Atom("clear", ("?x",))), When(Atom("p"), Add(Atom("q"))))
+        (
+            Add(Atom("holding", ("?x",))),
+            Delete(Atom("clear", ("?x",))),
+            When(Atom("p"), Add(Atom("q"))),
+        )
     )
     assert parse_effect("(forall (?z) (increase (total-cost) 2))") == ForallEffect(
         (TypedName("?z"),), Increase(FunctionTerm("total-cost"), Number(2.0))
@@ -218,7 +224,10 @@ def test_plan_files() -> None:
 
 
 def test_syntax_error_names_line_column_and_text() -> None:
-    text = "(define (domain d)\n  (:predicates (p ?x))\n  (:action a :parameters (?x) :effect (p ?x)))\n)"
+    text = (
+        "(define (domain d)\n  (:predicates (p ?x))\n"
+        "  (:action a :parameters (?x) :effect (p ?x)))\n)"
+    )
     with pytest.raises(PDDLSyntaxError) as info:
         parse_domain(text, source="d.pddl")
     err = info.value

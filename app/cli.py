@@ -1,0 +1,187 @@
+"""The ``psalmv`` command line: plan, validate, f1.
+
+Every command takes ``--json`` and then prints exactly one JSON object on stdout. Bad
+input files print the parser's error on stderr and exit with status 2, never a traceback.
+Parser repairs (warnings) go to stderr as ``warning: ...``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+import typer
+
+from app.metrics import f1_score
+from app.pddl.errors import PDDLError
+from app.pddl.model import Domain, Plan, Problem
+from app.pddl.parser import parse_domain, parse_plan, parse_problem
+from app.pddl.simulator import validate_plan
+from app.planner import DEFAULT_SEARCH, PlannerUnavailableError, plan
+
+cli = typer.Typer(
+    name="psalmv",
+    help="Learn the preconditions and effects of planning actions by acting, then plan.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+
+JsonOption = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
+T = TypeVar("T")
+
+
+class InputError(Exception):
+    """A file the user named cannot be used; the message says why."""
+
+
+@contextmanager
+def _user_errors() -> Iterator[None]:
+    """Turn input problems into a message on stderr and exit status 2."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            yield
+        except (InputError, PDDLError, PlannerUnavailableError) as exc:
+            _print_warnings(caught)
+            typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(2) from None
+    _print_warnings(caught)
+
+
+def _print_warnings(caught: list[warnings.WarningMessage]) -> None:
+    for w in caught:
+        typer.echo(f"warning: {w.message}", err=True)
+
+
+def _read(path: Path, parse: Callable[[str], T]) -> T:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory, not a PDDL file") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise InputError(f"{path}: {exc.strerror}") from None
+    return parse(text)
+
+
+def _domain(path: Path) -> Domain:
+    return _read(path, lambda text: parse_domain(text, source=str(path)))
+
+
+def _problem(path: Path, domain: Domain) -> Problem:
+    return _read(path, lambda text: parse_problem(text, domain, source=str(path)))
+
+
+def _plan(path: Path) -> Plan:
+    return _read(path, lambda text: parse_plan(text, source=str(path)))
+
+
+def _emit_json(payload: dict[str, Any]) -> None:
+    sys.stdout.write(json.dumps(payload) + "\n")
+
+
+@cli.command("plan")
+def plan_command(
+    domain: Path,
+    problem: Path,
+    timeout: Annotated[float, typer.Option(help="Planner time limit, seconds.")] = 30.0,
+    search: Annotated[
+        str, typer.Option(help="A Fast Downward alias (lama-first) or search string.")
+    ] = DEFAULT_SEARCH,
+    as_json: JsonOption = False,
+) -> None:
+    """Plan with Fast Downward. Exit 0 when solved, 1 otherwise (a partial plan may be shown)."""
+    if timeout <= 0:
+        typer.echo("error: --timeout must be positive", err=True)
+        raise typer.Exit(2)
+    with _user_errors():
+        parsed_domain = _domain(domain)
+        parsed_problem = _problem(problem, parsed_domain)
+        result = plan(parsed_domain, parsed_problem, timeout_s=timeout, search=search)
+    steps = [str(step) for step in result.plan] if result.plan is not None else []
+    if as_json:
+        _emit_json(
+            {
+                "status": str(result.status),
+                "plan": steps,
+                "partial": result.partial,
+                "time_s": round(result.time_s, 4),
+                "message": result.message,
+            }
+        )
+    else:
+        for step in steps:
+            typer.echo(step)
+        kind = "partial plan, " if result.partial else ""
+        summary = f"; {result.status}: {kind}{len(steps)} steps in {result.time_s:.2f} s"
+        typer.echo(summary + (f" ({result.message})" if result.message else ""))
+    raise typer.Exit(0 if result.solved else 1)
+
+
+@cli.command("validate")
+def validate_command(
+    domain: Path,
+    problem: Path,
+    plan_file: Annotated[Path, typer.Argument(metavar="PLAN")],
+    as_json: JsonOption = False,
+) -> None:
+    """Replay a plan in the simulator. Exit 0 when valid, 1 when not."""
+    with _user_errors():
+        parsed_domain = _domain(domain)
+        parsed_problem = _problem(problem, parsed_domain)
+        parsed_plan = _plan(plan_file)
+    outcome = validate_plan(parsed_domain, parsed_problem, parsed_plan)
+    if as_json:
+        _emit_json(
+            {
+                "valid": outcome.valid,
+                "goal_reached": outcome.goal_reached,
+                "failed_step": outcome.failed_step,
+                "reason": outcome.reason,
+            }
+        )
+    else:
+        typer.echo(("valid: " if outcome.valid else "invalid: ") + outcome.reason)
+    raise typer.Exit(0 if outcome.valid else 1)
+
+
+@cli.command("f1")
+def f1_command(
+    true_domain: Path,
+    predicted_domain: Path,
+    as_json: JsonOption = False,
+) -> None:
+    """Path F1 of a predicted domain against the true one (PSALM-V appendix D)."""
+    with _user_errors():
+        truth = _domain(true_domain)
+        predicted = _domain(predicted_domain)
+    report = f1_score(truth, predicted)
+    if as_json:
+        _emit_json(
+            {
+                "f1": report.f1,
+                "precision": report.precision,
+                "recall": report.recall,
+                "per_action": {
+                    name: {"f1": a.f1, "precision": a.precision, "recall": a.recall}
+                    for name, a in report.per_action.items()
+                },
+            }
+        )
+        return
+    typer.echo(f"F1 {report.f1:.3f}  precision {report.precision:.3f}  recall {report.recall:.3f}")
+    for name, a in report.per_action.items():
+        typer.echo(f"  {name:24} F1 {a.f1:.3f}  missing {len(a.missing)}  extra {len(a.extra)}")
+
+
+def main() -> None:
+    cli()

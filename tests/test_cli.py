@@ -1,0 +1,142 @@
+"""The psalmv command line, run as users run it: a subprocess, JSON on stdout."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import BENCHMARKS
+
+BLOCKS = BENCHMARKS / "blocksworld"
+
+
+def psalmv(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "app", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+
+
+def test_plan_json_solves_and_validate_accepts_it(tmp_path: Path) -> None:
+    run = psalmv("plan", BLOCKS / "domain.pddl", BLOCKS / "p01.pddl", "--json")
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    assert out["status"] == "solved" and out["partial"] is False
+    assert len(out["plan"]) == 10 and out["plan"][0].startswith("(")
+    assert set(out) == {"status", "plan", "partial", "time_s", "message"}
+    plan_file = tmp_path / "plan.txt"
+    plan_file.write_text("\n".join(out["plan"]) + "\n")
+    check = psalmv("validate", BLOCKS / "domain.pddl", BLOCKS / "p01.pddl", plan_file, "--json")
+    assert check.returncode == 0, check.stderr
+    assert json.loads(check.stdout) == {
+        "valid": True,
+        "goal_reached": True,
+        "failed_step": None,
+        "reason": "plan valid",
+    }
+
+
+def test_validate_reports_the_failed_step(tmp_path: Path) -> None:
+    plan_file = tmp_path / "plan.txt"
+    plan_file.write_text("(unstack b c)\n(unstack c a)\n")  # the hand still holds b
+    check = psalmv("validate", BLOCKS / "domain.pddl", BLOCKS / "p01.pddl", plan_file, "--json")
+    assert check.returncode == 1
+    out = json.loads(check.stdout)
+    assert out["valid"] is False and out["goal_reached"] is False
+    assert out["failed_step"] == 1
+
+
+def test_plan_that_misses_the_goal_is_invalid(tmp_path: Path) -> None:
+    plan_file = tmp_path / "plan.txt"
+    plan_file.write_text("(unstack b c)\n(put-down b)\n")
+    check = psalmv("validate", BLOCKS / "domain.pddl", BLOCKS / "p01.pddl", plan_file, "--json")
+    out = json.loads(check.stdout)
+    assert check.returncode == 1
+    assert (out["valid"], out["goal_reached"], out["failed_step"]) == (False, False, None)
+
+
+def test_f1_json_against_a_domain_missing_a_precondition(tmp_path: Path) -> None:
+    truth = (BLOCKS / "domain.pddl").read_text()
+    # pick-up loses (handempty): 6 of its 3 + 4 true paths are predicted, nothing extra.
+    predicted = truth.replace(
+        "(and (clear ?x) (ontable ?x) (handempty))", "(and (clear ?x) (ontable ?x))"
+    )
+    assert predicted != truth
+    path = tmp_path / "predicted.pddl"
+    path.write_text(predicted)
+    run = psalmv("f1", BLOCKS / "domain.pddl", path, "--json")
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    assert out["precision"] == 1.0 and out["recall"] < 1.0
+    assert out["per_action"]["stack"]["f1"] == 1.0
+    assert out["per_action"]["pick-up"]["recall"] == pytest.approx(6 / 7)
+
+
+@pytest.mark.parametrize(
+    ("domain_text", "expected"),
+    [
+        ("(define (domain x", "1:18: unexpected end of domain"),
+        ("(define (domain x) (:predicates (p)) (:action a :precondition (q)))", "undeclared"),
+    ],
+)
+def test_bad_files_exit_2_without_traceback(
+    tmp_path: Path, domain_text: str, expected: str
+) -> None:
+    path = tmp_path / "domain.pddl"
+    path.write_text(domain_text)
+    for args in (
+        ("plan", path, BLOCKS / "p01.pddl", "--json"),
+        ("validate", path, BLOCKS / "p01.pddl", path),
+        ("f1", BLOCKS / "domain.pddl", path),
+    ):
+        run = psalmv(*args)
+        assert run.returncode == 2
+        assert expected in run.stderr
+        assert "Traceback" not in run.stderr and run.stdout == ""
+
+
+def test_missing_and_binary_files_are_clear_errors(tmp_path: Path) -> None:
+    run = psalmv("plan", tmp_path / "nope.pddl", BLOCKS / "p01.pddl")
+    assert run.returncode == 2 and "no such file" in run.stderr
+    binary = tmp_path / "bin.pddl"
+    binary.write_bytes(b"\xff\xfe\x00(define")
+    run = psalmv("plan", binary, BLOCKS / "p01.pddl")
+    assert run.returncode == 2 and "not UTF-8" in run.stderr and "Traceback" not in run.stderr
+
+
+def test_problem_with_undeclared_object_is_exit_2(tmp_path: Path) -> None:
+    problem = tmp_path / "p.pddl"
+    problem.write_text(
+        "(define (problem p) (:domain blocks) (:objects a) (:init (clear z)) (:goal (clear a)))"
+    )
+    run = psalmv("plan", BLOCKS / "domain.pddl", problem)
+    assert run.returncode == 2 and "undeclared object 'z'" in run.stderr
+
+
+def test_repairs_are_warned_on_stderr() -> None:
+    tyre = BENCHMARKS / "tyreworld"
+    run = psalmv("plan", tyre / "domain.pddl", tyre / "p01.pddl", "--json")
+    assert run.returncode == 0
+    assert "warning:" in run.stderr and "wrench" in run.stderr
+    assert json.loads(run.stdout)["status"] == "solved"
+
+
+def test_unsolvable_exits_1_with_partial_plan(tmp_path: Path) -> None:
+    problem = tmp_path / "p.pddl"
+    # (on a b) and (on b a) cannot hold together; each alone can.
+    problem.write_text(
+        "(define (problem p) (:domain blocks) (:objects a b c)"
+        " (:init (clear a) (clear b) (clear c) (ontable a) (ontable b) (ontable c) (handempty))"
+        " (:goal (and (on a b) (on b a) (on c a))))"
+    )
+    run = psalmv("plan", BLOCKS / "domain.pddl", problem, "--json", "--timeout", "20")
+    assert run.returncode == 1
+    out = json.loads(run.stdout)
+    assert out["status"] == "unsolvable" and out["partial"] is True and out["plan"]
