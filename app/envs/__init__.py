@@ -1,0 +1,34 @@
+"""Environments to act in: one protocol (:mod:`app.envs.base`), named by a registry.
+
+Importing this package registers the built-in environments (``pddl``).
+"""
+
+from app.envs.base import (
+    Environment,
+    EnvSpecError,
+    GroundTruth,
+    Observability,
+    Observation,
+    OracleGoal,
+    StepResult,
+    UnknownEnvironmentError,
+)
+from app.envs.pddl_env import PddlEnvironment  # registers "pddl"
+from app.envs.registry import available_environments, make_environment, register
+from app.envs.task_text import goal_to_text
+
+__all__ = [
+    "EnvSpecError",
+    "Environment",
+    "GroundTruth",
+    "Observability",
+    "Observation",
+    "OracleGoal",
+    "PddlEnvironment",
+    "StepResult",
+    "UnknownEnvironmentError",
+    "available_environments",
+    "goal_to_text",
+    "make_environment",
+    "register",
+]

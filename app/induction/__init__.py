@@ -1,0 +1,1 @@
+"""The PSALM-V induction loop and its six modules."""

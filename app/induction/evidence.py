@@ -1,0 +1,78 @@
+"""What the learner has seen: executed actions with the observations around them.
+
+The environment never says whether an action failed. A transition *succeeded* when some
+atom seen both before and after changed value; otherwise it counts as a failure, which is
+the paper's rule (stop at the first action that leaves the state unchanged).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from app.envs.base import Observation
+from app.pddl.model import Atom, GroundAction
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The part of an observation the learner keeps: atoms seen true, atoms not seen."""
+
+    true_atoms: frozenset[Atom]
+    hidden: frozenset[Atom] = frozenset()
+
+    @classmethod
+    def of(cls, observation: Observation) -> Snapshot:
+        return cls(observation.true_atoms, observation.hidden)
+
+    def value(self, atom: Atom) -> bool | None:
+        return None if atom in self.hidden else atom in self.true_atoms
+
+    def to_json(self) -> dict[str, list[str]]:
+        return {"true": sorted(map(str, self.true_atoms)), "hidden": sorted(map(str, self.hidden))}
+
+    @classmethod
+    def from_json(cls, data: dict[str, list[str]]) -> Snapshot:
+        return cls(_atoms(data["true"]), _atoms(data["hidden"]))
+
+
+@dataclass(frozen=True)
+class Transition:
+    action: GroundAction
+    before: Snapshot
+    after: Snapshot
+
+    @property
+    def succeeded(self) -> bool:
+        seen = (self.before.true_atoms ^ self.after.true_atoms) - self.before.hidden
+        return bool(seen - self.after.hidden)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "action": str(self.action),
+            "before": self.before.to_json(),
+            "after": self.after.to_json(),
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> Transition:
+        return cls(
+            ground_action(data["action"]),
+            Snapshot.from_json(data["before"]),
+            Snapshot.from_json(data["after"]),
+        )
+
+
+def atom_from_text(text: str) -> Atom:
+    """``(on a b)`` as written by ``str(Atom)``; names hold no spaces or parentheses."""
+    name, *args = text.strip().strip("()").split()
+    return Atom(name, tuple(args))
+
+
+def ground_action(text: str) -> GroundAction:
+    atom = atom_from_text(text)
+    return GroundAction(atom.predicate, atom.args)
+
+
+def _atoms(texts: list[str]) -> frozenset[Atom]:
+    return frozenset(map(atom_from_text, texts))

@@ -1,0 +1,133 @@
+"""Lifted literals: the hypothesis space of the symbolic learner.
+
+For an action, a *lifted atom* is a predicate applied to the action's parameters (distinct,
+type-compatible) or to domain constants, optionally with extra variables ``?q0, ?q1`` for
+quantified effects. A binding of the parameters (from an executed ground action) turns each
+lifted atom into one ground atom, so observations give each lifted literal a value:
+true, false, or unknown when the environment hid that atom.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from itertools import permutations, product
+
+from app.pddl.model import (
+    Action,
+    Atom,
+    Domain,
+    Equals,
+    Formula,
+    GroundAction,
+    Not,
+    Predicate,
+    TypedName,
+    TypeHierarchy,
+    is_variable,
+)
+
+
+@dataclass(frozen=True)
+class Literal:
+    """A lifted atom, or its negation, or a (dis)equality of two parameters."""
+
+    atom: Atom
+    positive: bool = True
+    equality: bool = False  # atom is then ("=", (?a, ?b))
+
+    def formula(self) -> Formula:
+        base: Formula = Equals(*self.atom.args) if self.equality else self.atom
+        return base if self.positive else Not(base)
+
+    def negated(self) -> Literal:
+        return Literal(self.atom, not self.positive, self.equality)
+
+    def __str__(self) -> str:
+        text = f"(= {' '.join(self.atom.args)})" if self.equality else str(self.atom)
+        return text if self.positive else f"(not {text})"
+
+
+def compatible(hierarchy: TypeHierarchy, have: tuple[str, ...], slot: tuple[str, ...]) -> bool:
+    """Whether a term typed ``have`` may fill ``slot``: one type is a subtype of the other."""
+    return any(hierarchy.is_subtype(h, s) or hierarchy.is_subtype(s, h) for h in have for s in slot)
+
+
+def lifted_atoms(
+    domain: Domain, terms: tuple[TypedName, ...], *, must_use: frozenset[str] = frozenset()
+) -> list[Atom]:
+    """Every predicate over distinct ``terms`` (parameters, constants), type-compatible.
+
+    ``must_use`` names terms of which every returned atom must mention at least one (used
+    for the extra variable of a quantified effect).
+    """
+    hierarchy = domain.type_hierarchy
+    out: list[Atom] = []
+    for predicate in domain.predicates:
+        for combo in _fillings(predicate, terms, hierarchy):
+            if must_use and must_use.isdisjoint(combo):
+                continue
+            out.append(Atom(predicate.name, combo))
+    return out
+
+
+def _fillings(
+    predicate: Predicate, terms: tuple[TypedName, ...], hierarchy: TypeHierarchy
+) -> Iterator[tuple[str, ...]]:
+    if predicate.arity == 0:
+        yield ()
+        return
+    slots = [
+        [t.name for t in terms if compatible(hierarchy, t.types, p.types)]
+        for p in predicate.parameters
+    ]
+    for combo in product(*slots):
+        if len(set(combo)) == len(combo):
+            yield combo
+
+
+def action_terms(domain: Domain, action: Action) -> tuple[TypedName, ...]:
+    """The terms an action's literals may use: its parameters, then the domain constants."""
+    return (*action.parameters, *domain.constants)
+
+
+def candidate_literals(
+    domain: Domain, action: Action, *, negative: bool, equality: bool
+) -> list[Literal]:
+    """The precondition hypothesis space of ``action`` allowed by the requirements."""
+    atoms = lifted_atoms(domain, action_terms(domain, action))
+    literals = [Literal(a) for a in atoms]
+    if negative:
+        literals += [Literal(a, positive=False) for a in atoms]
+    if equality:
+        hierarchy = domain.type_hierarchy
+        for a, b in permutations(action.parameters, 2):
+            if a.name < b.name and compatible(hierarchy, a.types, b.types):
+                literals.append(Literal(Atom("=", (a.name, b.name)), False, True))
+    return literals
+
+
+def binding(action: Action, ground: GroundAction) -> dict[str, str]:
+    return dict(zip((p.name for p in action.parameters), ground.args, strict=True))
+
+
+def ground_atom(atom: Atom, bindings: Mapping[str, str]) -> Atom:
+    return Atom(
+        atom.predicate, tuple(bindings.get(a, a) if is_variable(a) else a for a in atom.args)
+    )
+
+
+def literal_value(
+    literal: Literal,
+    bindings: Mapping[str, str],
+    true_atoms: frozenset[Atom],
+    hidden: frozenset[Atom],
+) -> bool | None:
+    """The literal's truth in an observation, ``None`` when the environment hid it."""
+    if literal.equality:
+        left, right = (bindings.get(t, t) for t in literal.atom.args)
+        return (left == right) == literal.positive
+    ground = ground_atom(literal.atom, bindings)
+    if ground in hidden:
+        return None
+    return (ground in true_atoms) == literal.positive

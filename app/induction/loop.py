@@ -1,0 +1,376 @@
+"""The PSALM-V loop (DESIGN.md section 2) as one pure step function per phase.
+
+``advance(state, world)`` runs the phase ``state.phase`` names and returns the next state and
+a record of what happened. The state is serialisable (``LoopState.to_json``), so a caller
+(the CLI, a Celery task) may persist it after any step and resume later; ``World`` holds
+what cannot be serialised: the environment and the modules.
+
+    init -> sample -> execute -> check -> predict -> update -> validate -> sample ...
+                                    \\-> (problem file corrected) -> sample
+    validate finds a plan -> execute it -> check -> predict -> update -> sample
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
+
+from app.belief import Belief, literal_key
+from app.envs.base import Environment
+from app.induction.evidence import Snapshot, Transition
+from app.induction.lifting import Literal
+from app.induction.modules import (
+    ErrorPredictor,
+    GoalGenerator,
+    ProblemChecker,
+    ProblemInitializer,
+    SamplingContext,
+    SemanticsGenerator,
+    Trajectory,
+    TrajectorySampler,
+)
+from app.induction.state import LoopConfig, LoopState, Phase, Status
+from app.induction.symbolic.sampler import domain_with
+from app.induction.symbolic.semantics import SemanticsProposal
+from app.pddl.grounding import universe
+from app.pddl.model import Atom, Domain, GroundAction, Problem
+from app.pddl.simulator import Simulator
+from app.planner import plan
+
+MAX_STUCK = 2
+
+
+@dataclass
+class World:
+    """What a step needs besides the state: the environment and the six modules."""
+
+    env: Environment
+    skeleton: Domain
+    problem_init: ProblemInitializer
+    goal_generator: GoalGenerator
+    sampler: TrajectorySampler
+    checker: ProblemChecker
+    error_predictor: ErrorPredictor
+    semantics: SemanticsGenerator
+
+
+Record = dict[str, Any]
+
+
+def start(config: LoopConfig) -> LoopState:
+    return LoopState(config=config)
+
+
+def advance(state: LoopState, world: World) -> tuple[LoopState, Record]:
+    """Run one step of the loop."""
+    if state.finished:
+        return state, {"phase": "done"}
+    started = time.monotonic()
+    step = _STEPS[state.phase]
+    new_state, record = step(state, world)
+    elapsed = time.monotonic() - started
+    record = {"phase": str(state.phase), "iteration": state.iteration, **record}
+    new_state = new_state.evolve(wall_s=state.wall_s + elapsed, records=(*state.records, record))
+    if new_state.phase is not Phase.DONE and new_state.wall_s > state.config.max_wall_s:
+        new_state = _finish(new_state, Status.EXHAUSTED, "wall-time budget spent")
+    return new_state, record
+
+
+def run(
+    state: LoopState,
+    world: World,
+    on_step: Callable[[LoopState, Record], None] | None = None,
+) -> LoopState:
+    while not state.finished:
+        state, record = advance(state, world)
+        if on_step is not None:
+            on_step(state, record)
+    return state
+
+
+def replay_environment(state: LoopState, env: Environment) -> None:
+    """Bring a fresh environment to where ``state`` left it: reset, replay since the reset."""
+    if state.phase is Phase.INIT:
+        return
+    env.reset(_reset_seed(state.config, state.nr))
+    for action in state.since_reset:
+        env.step(action)
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _finish(state: LoopState, status: Status, message: str) -> LoopState:
+    return state.evolve(phase=Phase.DONE, status=status, message=message, trajectory=None)
+
+
+def _reset_seed(config: LoopConfig, resets: int) -> int:
+    return config.seed * 1009 + resets
+
+
+def _rng(state: LoopState, salt: int) -> random.Random:
+    return random.Random(f"{state.config.seed}/{state.iteration}/{salt}/{len(state.transitions)}")
+
+
+def _objects(world: World, problem: Problem) -> dict[str, tuple[str, ...]]:
+    return universe(world.skeleton, problem)
+
+
+def proposal_of(state: LoopState, world: World) -> SemanticsProposal:
+    assert state.problem is not None
+    return world.semantics.propose(
+        world.skeleton, state.transitions, _objects(world, state.problem), state.error
+    )
+
+
+def planning_problem(state: LoopState) -> Problem:
+    assert state.problem is not None
+    return replace(state.problem, init=state.estimate)
+
+
+def believed_domain(state: LoopState, world: World) -> Domain:
+    assert state.belief is not None
+    return domain_with(world.skeleton, state.belief.most_likely())
+
+
+def _predict(
+    domain: Domain, problem: Problem, state: frozenset[Atom], action: GroundAction
+) -> frozenset[Atom]:
+    """The believed next state, or the same state when the belief says it fails."""
+    simulator = Simulator(domain, replace(problem, init=state))
+    try:
+        if simulator.is_applicable(state, action):
+            return simulator.apply(state, action)
+    except Exception:  # a malformed action under the belief: predict no change
+        pass
+    return state
+
+
+# --------------------------------------------------------------------------- steps
+
+
+def _init(state: LoopState, world: World) -> tuple[LoopState, Record]:
+    observation = world.env.reset(_reset_seed(state.config, 0))
+    oracle = world.env.oracle_goal().goal
+    goal = world.goal_generator.generate(world.env.task_text, world.skeleton, oracle)
+    problem = world.problem_init.initial_problem(world.skeleton, observation, goal)
+    snap = Snapshot.of(observation)
+    new = state.evolve(
+        phase=Phase.SAMPLE,
+        goal=goal,
+        problem=problem,
+        initial=snap,
+        current=snap,
+        estimate=problem.init,
+        belief=Belief.empty(world.skeleton),
+    )
+    record = {
+        "objects": len(problem.objects),
+        "init_atoms": len(problem.init),
+        "hidden": len(snap.hidden),
+        "goal_source": goal.source,
+    }
+    return new, record
+
+
+def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
+    iteration = state.iteration + 1
+    if iteration > state.config.max_iterations:
+        return _finish(state, Status.EXHAUSTED, "iteration budget spent"), {}
+    state = state.evolve(iteration=iteration, validating=False, last_failure=None)
+    assert state.belief is not None
+    context = SamplingContext(
+        skeleton=world.skeleton,
+        problem=planning_problem(state),
+        belief=state.belief,
+        transitions=state.transitions,
+        proposal=proposal_of(state, world),
+        seed=_rng(state, 1).randrange(2**31),
+        prospection=state.config.prospection,
+        planner_timeout_s=state.config.planner_timeout_s,
+        horizon=state.config.horizon,
+        plan_first=not state.planned,
+    )
+    trajectory = world.sampler.sample(context)
+    record: Record = {"source": trajectory.source, "actions": [str(a) for a in trajectory.actions]}
+    if trajectory.actions:
+        return state.evolve(
+            phase=Phase.EXECUTE, trajectory=trajectory, stuck=0, planned=False
+        ), record
+    if state.stuck >= MAX_STUCK:
+        return _finish(
+            state, Status.FAILED, "nothing left to try: no plan, no informative action"
+        ), record
+    return _reset(state, world), {**record, "reset": True}
+
+
+def _reset(state: LoopState, world: World) -> LoopState:
+    """Back to the initial state (counts in NR); the problem file stays."""
+    nr = state.nr + 1
+    observation = world.env.reset(_reset_seed(state.config, nr))
+    snap = Snapshot.of(observation)
+    assert state.problem is not None
+    return state.evolve(
+        phase=Phase.SAMPLE,
+        nr=nr,
+        since_reset=(),
+        initial=snap,
+        current=snap,
+        estimate=state.problem.init,
+        stuck=state.stuck + 1,
+        trajectory=None,
+    )
+
+
+def _execute(state: LoopState, world: World) -> tuple[LoopState, Record]:
+    assert state.trajectory is not None and state.current is not None
+    likely = believed_domain(state, world)
+    problem = planning_problem(state)
+    current, estimate = state.current, state.estimate
+    transitions, since_reset = list(state.transitions), list(state.since_reset)
+    nes, failure, done, executed = state.nes, None, False, 0
+    for action in state.trajectory.actions:
+        if nes >= state.config.max_steps:
+            break
+        result = world.env.step(action)
+        nes += 1
+        executed += 1
+        after = Snapshot.of(result.observation)
+        transition = Transition(action, current, after)
+        transitions.append(transition)
+        since_reset.append(action)
+        estimate = _next_estimate(state.config, likely, problem, estimate, action, after)
+        current = after
+        if result.done:
+            done = True
+            break
+        if not transition.succeeded:
+            failure = transition
+            break
+    new = state.evolve(
+        phase=Phase.CHECK,
+        current=current,
+        estimate=estimate,
+        transitions=tuple(transitions),
+        since_reset=tuple(since_reset),
+        nes=nes,
+        last_failure=failure,
+        trajectory=None,
+    )
+    record = {
+        "executed": executed,
+        "failed_at": executed - 1 if failure else None,
+        "validating": state.validating,
+        "done": done,
+    }
+    if done:
+        return _finish(new, Status.SUCCEEDED, "goal reached"), record
+    if (
+        nes >= state.config.max_steps
+        and failure is None
+        and executed < len(state.trajectory.actions)
+    ):
+        return _finish(new, Status.EXHAUSTED, "step budget spent"), record
+    if nes >= state.config.max_steps:
+        return _finish(new, Status.EXHAUSTED, "step budget spent"), record
+    return new, record
+
+
+def _next_estimate(
+    config: LoopConfig,
+    likely: Domain,
+    problem: Problem,
+    estimate: frozenset[Atom],
+    action: GroundAction,
+    seen: Snapshot,
+) -> frozenset[Atom]:
+    """Seen atoms as seen; hidden ones as the belief predicts (or false, without the check)."""
+    if not seen.hidden or not config.problem_check:
+        return seen.true_atoms
+    predicted = _predict(likely, problem, estimate, action)
+    return seen.true_atoms | (predicted & seen.hidden)
+
+
+def _check(state: LoopState, world: World) -> tuple[LoopState, Record]:
+    if not state.config.problem_check:
+        return state.evolve(phase=Phase.PREDICT), {"skipped": "ablation"}
+    assert state.problem is not None and state.initial is not None and state.current is not None
+    likely = believed_domain(state, world)
+    predicted = frozenset(state.problem.init)
+    for action in state.since_reset:
+        predicted = _predict(likely, state.problem, predicted, action)
+    since = state.transitions[len(state.transitions) - len(state.since_reset) :]
+    check = world.checker.check(state.problem, state.initial, since, predicted, state.current)
+    if check.corrected is None:
+        return state.evolve(phase=Phase.PREDICT), {"problem_ok": True}
+    record = {"problem_ok": False, "differences": list(check.differences)}
+    return state.evolve(phase=Phase.SAMPLE, problem=check.corrected), record
+
+
+def _predict_error(state: LoopState, world: World) -> tuple[LoopState, Record]:
+    if not state.config.error_prediction:
+        return state.evolve(phase=Phase.UPDATE, error=None), {"skipped": "ablation"}
+    proposal = proposal_of(state, world)
+    error = world.error_predictor.predict(
+        state.last_failure, planning_problem(state), proposal, state.estimate
+    )
+    record = {"kind": error.kind, "unsatisfied": list(error.unsatisfied), "why": error.explanation}
+    return state.evolve(phase=Phase.UPDATE, error=error), record
+
+
+def _update(state: LoopState, world: World) -> tuple[LoopState, Record]:
+    assert state.belief is not None
+    proposal = proposal_of(state, world)
+    belief = state.belief.update(proposal.actions)
+    ruled = 0
+    if state.config.hard_evidence:
+        for name, hypothesis in proposal.hypotheses.items():
+            keys = [literal_key_of(lit) for lit in hypothesis.ruled_out]
+            if keys:
+                belief = belief.with_evidence(name, keys)
+                ruled += len(keys)
+    next_phase = Phase.SAMPLE if state.validating else Phase.VALIDATE
+    record = {
+        "learned_actions": sorted(proposal.actions),
+        "ruled_out": ruled,
+        "unexplained_failures": sum(h.unexplained_failures for h in proposal.hypotheses.values()),
+    }
+    return state.evolve(phase=next_phase, belief=belief), record
+
+
+def literal_key_of(literal: Literal) -> tuple[str, ...]:
+    return literal_key(literal.formula())  # type: ignore[arg-type]
+
+
+def _validate(state: LoopState, world: World) -> tuple[LoopState, Record]:
+    assert state.belief is not None
+    rng = _rng(state, 2)
+    domain = domain_with(world.skeleton, state.belief.sample(rng))
+    result = plan(
+        domain, planning_problem(state), timeout_s=state.config.planner_timeout_s, partial=False
+    )
+    record: Record = {"planner": str(result.status), "time_s": round(result.time_s, 3)}
+    if result.solved and result.plan is not None and result.plan.steps:
+        record["plan"] = [str(a) for a in result.plan.steps]
+        trajectory = Trajectory(tuple(result.plan.steps), "validation")
+        return state.evolve(phase=Phase.EXECUTE, trajectory=trajectory, validating=True), record
+    return state.evolve(phase=Phase.SAMPLE, planned=True), record
+
+
+def _done(state: LoopState, world: World) -> tuple[LoopState, Record]:
+    return state, {}
+
+
+_STEPS: dict[Phase, Callable[[LoopState, World], tuple[LoopState, Record]]] = {
+    Phase.INIT: _init,
+    Phase.SAMPLE: _sample,
+    Phase.EXECUTE: _execute,
+    Phase.CHECK: _check,
+    Phase.PREDICT: _predict_error,
+    Phase.UPDATE: _update,
+    Phase.VALIDATE: _validate,
+    Phase.DONE: _done,
+}

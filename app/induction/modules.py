@@ -1,0 +1,106 @@
+"""The six PSALM-V modules as interfaces, and what they exchange.
+
+Each has a symbolic backend (``app.induction.symbolic``) that needs no network; the LLM
+backends implement the same protocols.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from app.belief import Belief
+from app.envs.base import Observation
+from app.induction.evidence import Snapshot, Transition
+from app.induction.symbolic.semantics import SemanticsProposal
+from app.pddl.model import Atom, Domain, Formula, GroundAction, Problem
+
+
+@dataclass(frozen=True)
+class Goal:
+    formula: Formula
+    source: str  # e.g. "oracle goal: ..." — how the goal was obtained, shown in every result
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    actions: tuple[GroundAction, ...]
+    source: str  # "planner", "partial-plan", "explore"
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class ProblemCheck:
+    corrected: Problem | None  # the corrected problem file, None when it was right
+    differences: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class PredictedError:
+    kind: str  # "precondition", "unexplained", "goal", "none"
+    action: GroundAction | None
+    unsatisfied: tuple[str, ...] = ()  # literals (PDDL text) predicted false / goal atoms unmet
+    explanation: str = ""
+
+
+@dataclass(frozen=True)
+class SamplingContext:
+    """What the trajectory sampler may look at."""
+
+    skeleton: Domain
+    problem: Problem  # objects, the current estimated state as init, the goal
+    belief: Belief
+    transitions: Sequence[Transition]
+    proposal: SemanticsProposal | None
+    seed: int
+    prospection: bool
+    planner_timeout_s: float
+    horizon: int = 5
+    plan_first: bool = True  # False when the planner just failed on this belief and state
+    extra: Mapping[str, object] = field(default_factory=dict)
+
+
+class ProblemInitializer(Protocol):
+    def initial_problem(
+        self, skeleton: Domain, observation: Observation, goal: Goal
+    ) -> Problem: ...
+
+
+class GoalGenerator(Protocol):
+    def generate(self, task_text: str, skeleton: Domain, oracle: Formula | None) -> Goal: ...
+
+
+class TrajectorySampler(Protocol):
+    def sample(self, context: SamplingContext) -> Trajectory: ...
+
+
+class ProblemChecker(Protocol):
+    def check(
+        self,
+        problem: Problem,
+        initial: Snapshot,
+        transitions: Sequence[Transition],
+        predicted: frozenset[Atom],
+        observed: Snapshot,
+    ) -> ProblemCheck: ...
+
+
+class ErrorPredictor(Protocol):
+    def predict(
+        self,
+        failure: Transition | None,
+        problem: Problem,
+        proposal: SemanticsProposal | None,
+        state: frozenset[Atom],
+    ) -> PredictedError: ...
+
+
+class SemanticsGenerator(Protocol):
+    def propose(
+        self,
+        skeleton: Domain,
+        transitions: Sequence[Transition],
+        objects: Mapping[str, tuple[str, ...]],
+        error: PredictedError | None,
+    ) -> SemanticsProposal: ...

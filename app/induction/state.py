@@ -1,0 +1,186 @@
+"""The serialisable state of one induction run, between any two steps of the loop.
+
+Everything the next step needs is here, so a run can be stored after every step and
+resumed in another process (the environment is rebuilt by replaying ``since_reset``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from enum import StrEnum
+from typing import Any
+
+from app.belief import Belief
+from app.induction.evidence import Snapshot, Transition, atom_from_text, ground_action
+from app.induction.modules import Goal, PredictedError, Trajectory
+from app.pddl.model import Atom, Domain, GroundAction, Problem
+from app.pddl.parser import parse_formula, parse_problem
+from app.pddl.writer import formula, write_problem
+
+
+class Phase(StrEnum):
+    INIT = "init"
+    SAMPLE = "sample"
+    EXECUTE = "execute"
+    CHECK = "check"
+    PREDICT = "predict"
+    UPDATE = "update"
+    VALIDATE = "validate"
+    DONE = "done"
+
+
+class Status(StrEnum):
+    RUNNING = "running"
+    SUCCEEDED = "succeeded"
+    EXHAUSTED = "exhausted"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    seed: int = 0
+    max_iterations: int = 100
+    max_steps: int = 1000
+    max_wall_s: float = 600.0
+    planner_timeout_s: float = 30.0
+    horizon: int = 5  # prospection's k
+    prospection: bool = True
+    error_prediction: bool = True
+    problem_check: bool = True
+    hard_evidence: bool = True
+
+    def to_json(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> LoopConfig:
+        return cls(**data)
+
+
+@dataclass(frozen=True)
+class LoopState:
+    config: LoopConfig
+    phase: Phase = Phase.INIT
+    status: Status = Status.RUNNING
+    message: str = ""
+    iteration: int = 0
+    goal: Goal | None = None
+    problem: Problem | None = None  # the problem file: objects, init at the last reset, goal
+    initial: Snapshot | None = None  # the observation at the last reset
+    current: Snapshot | None = None
+    estimate: frozenset[Atom] = frozenset()  # the believed current state
+    since_reset: tuple[GroundAction, ...] = ()
+    transitions: tuple[Transition, ...] = ()
+    belief: Belief | None = None
+    trajectory: Trajectory | None = None
+    validating: bool = False
+    planned: bool = False  # the planner already failed on this belief and state
+    last_failure: Transition | None = None
+    error: PredictedError | None = None
+    nes: int = 0
+    nr: int = 0
+    stuck: int = 0  # consecutive samples that found nothing to do
+    wall_s: float = 0.0
+    records: tuple[dict[str, Any], ...] = field(default_factory=tuple)
+
+    def evolve(self, **changes: Any) -> LoopState:
+        return replace(self, **changes)
+
+    @property
+    def finished(self) -> bool:
+        return self.phase is Phase.DONE
+
+    # ------------------------------------------------------------------ JSON
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "config": self.config.to_json(),
+            "phase": str(self.phase),
+            "status": str(self.status),
+            "message": self.message,
+            "iteration": self.iteration,
+            "goal": _goal_json(self.goal),
+            "problem": write_problem(self.problem) if self.problem else None,
+            "initial": self.initial.to_json() if self.initial else None,
+            "current": self.current.to_json() if self.current else None,
+            "estimate": sorted(map(str, self.estimate)),
+            "since_reset": [str(a) for a in self.since_reset],
+            "transitions": [t.to_json() for t in self.transitions],
+            "belief": self.belief.to_json() if self.belief else None,
+            "trajectory": _trajectory_json(self.trajectory),
+            "validating": self.validating,
+            "planned": self.planned,
+            "last_failure": self.last_failure.to_json() if self.last_failure else None,
+            "error": dict(self.error.__dict__, action=_text(self.error.action))
+            if self.error
+            else None,
+            "nes": self.nes,
+            "nr": self.nr,
+            "stuck": self.stuck,
+            "wall_s": self.wall_s,
+            "records": list(self.records),
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any], skeleton: Domain) -> LoopState:
+        goal = data["goal"]
+        error = data["error"]
+        trajectory = data["trajectory"]
+        return cls(
+            config=LoopConfig.from_json(data["config"]),
+            phase=Phase(data["phase"]),
+            status=Status(data["status"]),
+            message=data["message"],
+            iteration=data["iteration"],
+            goal=Goal(parse_formula(goal["formula"]), goal["source"]) if goal else None,
+            problem=parse_problem(data["problem"], skeleton) if data["problem"] else None,
+            initial=Snapshot.from_json(data["initial"]) if data["initial"] else None,
+            current=Snapshot.from_json(data["current"]) if data["current"] else None,
+            estimate=frozenset(map(atom_from_text, data["estimate"])),
+            since_reset=tuple(map(ground_action, data["since_reset"])),
+            transitions=tuple(Transition.from_json(t) for t in data["transitions"]),
+            belief=Belief.from_json(data["belief"]) if data["belief"] else None,
+            trajectory=Trajectory(
+                tuple(map(ground_action, trajectory["actions"])),
+                trajectory["source"],
+                trajectory["note"],
+            )
+            if trajectory
+            else None,
+            validating=data["validating"],
+            planned=data["planned"],
+            last_failure=Transition.from_json(data["last_failure"])
+            if data["last_failure"]
+            else None,
+            error=PredictedError(
+                error["kind"],
+                ground_action(error["action"]) if error["action"] else None,
+                tuple(error["unsatisfied"]),
+                error["explanation"],
+            )
+            if error
+            else None,
+            nes=data["nes"],
+            nr=data["nr"],
+            stuck=data["stuck"],
+            wall_s=data["wall_s"],
+            records=tuple(data["records"]),
+        )
+
+
+def _text(action: GroundAction | None) -> str | None:
+    return str(action) if action else None
+
+
+def _goal_json(goal: Goal | None) -> dict[str, str] | None:
+    return {"formula": formula(goal.formula), "source": goal.source} if goal else None
+
+
+def _trajectory_json(trajectory: Trajectory | None) -> dict[str, Any] | None:
+    if trajectory is None:
+        return None
+    return {
+        "actions": [str(a) for a in trajectory.actions],
+        "source": trajectory.source,
+        "note": trajectory.note,
+    }

@@ -1,0 +1,1 @@
+"""Symbolic backends of the six modules: no network, deterministic for a seed."""

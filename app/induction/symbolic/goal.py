@@ -1,0 +1,18 @@
+"""Goal generation without an LLM: the environment's symbolic goal, labelled as the oracle."""
+
+from __future__ import annotations
+
+from app.induction.modules import Goal
+from app.pddl.model import Domain, Formula
+
+ORACLE_LABEL = "oracle goal: the environment's symbolic goal, not inferred from the task text"
+
+
+class OracleGoalGenerator:
+    def generate(self, task_text: str, skeleton: Domain, oracle: Formula | None) -> Goal:
+        if oracle is None:
+            raise ValueError(
+                "the symbolic goal generator needs the environment's oracle goal; "
+                "this environment offers none (use an LLM goal generator)"
+            )
+        return Goal(oracle, ORACLE_LABEL)

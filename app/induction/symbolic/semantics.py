@@ -1,0 +1,418 @@
+"""Symbolic action-semantics generator: learning from observed transitions.
+
+Safe action model learning (SAM) style, extended to what PSALM-V's connectors allow:
+
+- **Preconditions** are the most specific hypothesis: every candidate literal that held
+  before every success (a literal seen false before a success is ruled out: hard evidence
+  in a deterministic world). Negative literals and (dis)equalities are candidates only
+  when the skeleton's requirements declare them.
+- **Failures** each say that some precondition was false. A failure the conjunctive
+  hypothesis cannot explain (every kept literal held) is explained, where
+  ``:disjunctive-preconditions`` allows it, by an ``or`` of two ruled-out literals that
+  covers every success.
+- **Effects** come from state deltas: an atom added (deleted) in some success and never
+  left false (true) after a success is an unconditional effect. One added in some
+  successes and left false in others is a conditional effect (``when``), its condition
+  the smallest set of literals true in every positive case that excludes every negative
+  case (greedy set cover). Changes to objects that are not parameters give universal
+  effects (``forall ?q0``, with ``when``), if ``:conditional-effects`` is declared.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+from app.induction.evidence import Transition
+from app.induction.lifting import (
+    Literal,
+    action_terms,
+    binding,
+    candidate_literals,
+    ground_atom,
+    lifted_atoms,
+    literal_value,
+)
+from app.pddl.model import (
+    Action,
+    Add,
+    And,
+    AndEffect,
+    Atom,
+    Delete,
+    Domain,
+    Effect,
+    ForallEffect,
+    Formula,
+    Or,
+    TypedName,
+    When,
+    is_variable,
+)
+
+QVAR = "?q0"
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """What the skeleton's :requirements let the learner propose."""
+
+    negative: bool = False
+    disjunctive: bool = False
+    conditional: bool = False
+    equality: bool = False
+
+    @classmethod
+    def of(cls, domain: Domain) -> Capabilities:
+        reqs = set(domain.requirements)
+        adl = ":adl" in reqs
+        return cls(
+            negative=adl or bool(reqs & {":negative-preconditions", ":negation"}),
+            disjunctive=adl or ":disjunctive-preconditions" in reqs,
+            conditional=adl or ":conditional-effects" in reqs,
+            equality=adl or ":equality" in reqs,
+        )
+
+
+@dataclass(frozen=True)
+class ActionHypothesis:
+    """What the evidence says about one action."""
+
+    name: str
+    successes: int
+    failures: int
+    precondition: tuple[Formula, ...] = ()
+    effect: tuple[Effect, ...] = ()
+    kept: tuple[Literal, ...] = ()  # precondition literals still consistent
+    ruled_out: tuple[Literal, ...] = ()  # seen false before a success
+    confirmed: tuple[Literal, ...] = ()  # the only kept literal false at some failure
+    unexplained_failures: int = 0
+    never_seen_false: tuple[Literal, ...] = ()  # kept, and no observation could test them
+    notes: tuple[str, ...] = ()
+
+    @property
+    def known(self) -> bool:
+        return self.successes > 0
+
+
+@dataclass(frozen=True)
+class SemanticsProposal:
+    actions: dict[str, Action]  # proposed semantics of the actions seen to succeed
+    hypotheses: dict[str, ActionHypothesis] = field(default_factory=dict)
+
+
+class SymbolicSemantics:
+    """The module: learns from every transition; failures are used only with error
+    prediction on (the paper's "without error message" ablation turns them off)."""
+
+    def propose(
+        self,
+        skeleton: Domain,
+        transitions: Sequence[Transition],
+        objects: Mapping[str, tuple[str, ...]],
+        error: object | None,
+    ) -> SemanticsProposal:
+        if error is None:
+            transitions = [t for t in transitions if t.succeeded]
+        return propose_semantics(skeleton, transitions, objects)
+
+
+def propose_semantics(
+    skeleton: Domain,
+    transitions: Sequence[Transition],
+    objects: Mapping[str, tuple[str, ...]],
+    *,
+    capabilities: Capabilities | None = None,
+) -> SemanticsProposal:
+    """Propose every action's semantics from all transitions seen so far."""
+    caps = capabilities or Capabilities.of(skeleton)
+    by_action: dict[str, list[Transition]] = {a.name: [] for a in skeleton.actions}
+    for t in transitions:
+        if t.action.name in by_action:
+            by_action[t.action.name].append(t)
+    hypotheses = {
+        a.name: learn_action(skeleton, a, by_action[a.name], objects, caps)
+        for a in skeleton.actions
+    }
+    actions = {
+        name: Action(
+            name,
+            skeleton.action(name).parameters,
+            And(h.precondition),
+            AndEffect(h.effect),
+        )
+        for name, h in hypotheses.items()
+        if h.known
+    }
+    return SemanticsProposal(actions, hypotheses)
+
+
+def learn_action(
+    domain: Domain,
+    action: Action,
+    transitions: Sequence[Transition],
+    objects: Mapping[str, tuple[str, ...]],
+    caps: Capabilities,
+) -> ActionHypothesis:
+    successes = [t for t in transitions if t.succeeded]
+    failures = [t for t in transitions if not t.succeeded]
+    if not successes:
+        return ActionHypothesis(action.name, 0, len(failures))
+    candidates = candidate_literals(domain, action, negative=caps.negative, equality=caps.equality)
+    kept, ruled_out = _split_by_successes(action, candidates, successes)
+    precondition: list[Formula] = [lit.formula() for lit in kept]
+    confirmed: list[Literal] = []
+    unexplained = 0
+    for failure in failures:
+        false_kept = _false_literals(action, kept, failure)
+        if len(false_kept) == 1 and false_kept[0] not in confirmed:
+            confirmed.append(false_kept[0])
+        if false_kept:
+            continue
+        clause = _disjunction(action, ruled_out, successes, failure) if caps.disjunctive else None
+        if clause is None:
+            unexplained += 1
+        elif clause not in precondition:
+            precondition.append(clause)
+    effects, notes = _learn_effects(domain, action, successes, objects, caps)
+    return ActionHypothesis(
+        name=action.name,
+        successes=len(successes),
+        failures=len(failures),
+        precondition=tuple(precondition),
+        effect=tuple(effects),
+        kept=tuple(kept),
+        ruled_out=tuple(ruled_out),
+        confirmed=tuple(confirmed),
+        unexplained_failures=unexplained,
+        never_seen_false=tuple(_never_seen_false(action, kept, transitions)),
+        notes=tuple(notes),
+    )
+
+
+# --------------------------------------------------------------------------- preconditions
+
+
+def _split_by_successes(
+    action: Action, candidates: list[Literal], successes: list[Transition]
+) -> tuple[list[Literal], list[Literal]]:
+    kept: list[Literal] = []
+    ruled_out: list[Literal] = []
+    for lit in candidates:
+        seen_false = any(
+            literal_value(lit, binding(action, t.action), t.before.true_atoms, t.before.hidden)
+            is False
+            for t in successes
+        )
+        (ruled_out if seen_false else kept).append(lit)
+    return kept, ruled_out
+
+
+def _false_literals(action: Action, literals: list[Literal], t: Transition) -> list[Literal]:
+    b = binding(action, t.action)
+    return [
+        lit
+        for lit in literals
+        if literal_value(lit, b, t.before.true_atoms, t.before.hidden) is False
+    ]
+
+
+def _disjunction(
+    action: Action, ruled_out: list[Literal], successes: list[Transition], failure: Transition
+) -> Formula | None:
+    """Two ruled-out literals, false at the failure, one of which held at every success."""
+    options = _false_literals(action, ruled_out, failure)
+    for i, first in enumerate(options):
+        for second in options[i + 1 :]:
+            if all(
+                any(
+                    literal_value(
+                        lit, binding(action, s.action), s.before.true_atoms, s.before.hidden
+                    )
+                    is not False
+                    for lit in (first, second)
+                )
+                for s in successes
+            ):
+                return Or((first.formula(), second.formula()))
+    return None
+
+
+def _never_seen_false(
+    action: Action, kept: list[Literal], transitions: Sequence[Transition]
+) -> list[Literal]:
+    """Kept literals that no observed state, under any executed binding, made false."""
+    bindings = [binding(action, t.action) for t in transitions]
+    states = [s for t in transitions for s in (t.before, t.after)]
+    return [
+        lit
+        for lit in kept
+        if not any(
+            literal_value(lit, b, s.true_atoms, s.hidden) is False for b in bindings for s in states
+        )
+    ]
+
+
+# --------------------------------------------------------------------------- effects
+
+
+@dataclass
+class _Cases:
+    """Instances of one lifted effect atom: where it became true/false or stayed."""
+
+    became_true: list[tuple[Transition, dict[str, str]]] = field(default_factory=list)
+    stayed_false: list[tuple[Transition, dict[str, str]]] = field(default_factory=list)
+    became_false: list[tuple[Transition, dict[str, str]]] = field(default_factory=list)
+    stayed_true: list[tuple[Transition, dict[str, str]]] = field(default_factory=list)
+
+
+def _learn_effects(
+    domain: Domain,
+    action: Action,
+    successes: list[Transition],
+    objects: Mapping[str, tuple[str, ...]],
+    caps: Capabilities,
+) -> tuple[list[Effect], list[str]]:
+    terms = action_terms(domain, action)
+    effects: list[Effect] = []
+    notes: list[str] = []
+    for atom in lifted_atoms(domain, terms):
+        cases = _cases(atom, action, successes, {})
+        effects += _effects_for(domain, action, atom, cases, caps, terms, (), notes)
+    if caps.conditional:
+        for qtype, atom in _quantified_atoms(domain, action, successes):
+            qvar = TypedName(QVAR, (qtype,))
+            cases = _Cases()
+            for obj in objects.get(qtype, ()):
+                c = _cases(atom, action, successes, {QVAR: obj})
+                for name in ("became_true", "stayed_false", "became_false", "stayed_true"):
+                    getattr(cases, name).extend(getattr(c, name))
+            effects += _effects_for(
+                domain, action, atom, cases, caps, (*terms, qvar), (qvar,), notes
+            )
+    return effects, notes
+
+
+def _cases(
+    atom: Atom, action: Action, successes: list[Transition], extra: dict[str, str]
+) -> _Cases:
+    cases = _Cases()
+    for t in successes:
+        b = {**binding(action, t.action), **extra}
+        if extra and set(extra.values()) & set(t.action.args):
+            continue  # the quantified object is a parameter here: ambiguous, skip
+        g = ground_atom(atom, b)
+        before, after = t.before.value(g), t.after.value(g)
+        if before is None or after is None:
+            continue
+        key = {
+            (False, True): "became_true",
+            (False, False): "stayed_false",
+            (True, False): "became_false",
+            (True, True): "stayed_true",
+        }[before, after]
+        getattr(cases, key).append((t, b))
+    return cases
+
+
+def _effects_for(
+    domain: Domain,
+    action: Action,
+    atom: Atom,
+    cases: _Cases,
+    caps: Capabilities,
+    terms: tuple[TypedName, ...],
+    qvars: tuple[TypedName, ...],
+    notes: list[str],
+) -> list[Effect]:
+    out: list[Effect] = []
+    for positive, negative, make in (
+        (cases.became_true, cases.stayed_false, Add),
+        (cases.became_false, cases.stayed_true, Delete),
+    ):
+        if not positive:
+            continue
+        effect: Effect = make(atom)
+        if negative or qvars:
+            if not caps.conditional:
+                notes.append(f"{make.__name__.lower()} {atom} only sometimes: needs a when")
+                continue
+            condition = _condition(domain, terms, positive, negative, caps)
+            if condition is None:
+                notes.append(f"{make.__name__.lower()} {atom}: no condition separates the cases")
+                continue
+            if condition:
+                effect = When(_conjunction(condition), effect)
+        if qvars:
+            effect = ForallEffect(qvars, effect)
+        out.append(effect)
+    return out
+
+
+def _condition(
+    domain: Domain,
+    terms: tuple[TypedName, ...],
+    positive: list[tuple[Transition, dict[str, str]]],
+    negative: list[tuple[Transition, dict[str, str]]],
+    caps: Capabilities,
+) -> list[Literal] | None:
+    """Greedy set cover: literals true in every positive case excluding every negative."""
+    atoms = lifted_atoms(domain, terms)
+    literals = [Literal(a) for a in atoms]
+    if caps.negative:
+        literals += [Literal(a, positive=False) for a in atoms]
+
+    def value(lit: Literal, case: tuple[Transition, dict[str, str]]) -> bool | None:
+        t, b = case
+        return literal_value(lit, b, t.before.true_atoms, t.before.hidden)
+
+    usable = [lit for lit in literals if all(value(lit, c) is not False for c in positive)]
+    remaining = list(range(len(negative)))
+    chosen: list[Literal] = []
+    while remaining:
+        best: Literal | None = None
+        best_cover: list[int] = []
+        for lit in usable:
+            cover = [i for i in remaining if value(lit, negative[i]) is False]
+            if len(cover) > len(best_cover):
+                best, best_cover = lit, cover
+        if best is None:
+            return None
+        chosen.append(best)
+        remaining = [i for i in remaining if i not in best_cover]
+    return chosen
+
+
+def _conjunction(literals: list[Literal]) -> Formula:
+    if len(literals) == 1:
+        return literals[0].formula()
+    return And(tuple(lit.formula() for lit in literals))
+
+
+def _quantified_atoms(
+    domain: Domain, action: Action, successes: list[Transition]
+) -> list[tuple[str, Atom]]:
+    """Lifted atoms with one extra variable, for changes to objects that are no parameter."""
+    constants = {c.name for c in domain.constants}
+    found: dict[Atom, str] = {}
+    for t in successes:
+        b = binding(action, t.action)
+        inverse: dict[str, str] = {}
+        for var, obj in b.items():
+            inverse.setdefault(obj, var)
+        for g in t.before.true_atoms ^ t.after.true_atoms:
+            extra = [a for a in g.args if a not in inverse and a not in constants]
+            if len(set(extra)) != 1:
+                continue
+            args = tuple(inverse.get(a, QVAR if a in extra else a) for a in g.args)
+            lifted = Atom(g.predicate, args)
+            if lifted in found:
+                continue
+            slot = domain.predicate(g.predicate).parameters[g.args.index(extra[0])]
+            found[lifted] = slot.types[0]
+    return [(qtype, atom) for atom, qtype in found.items() if not _has_unbound(atom, action)]
+
+
+def _has_unbound(atom: Atom, action: Action) -> bool:
+    names = {p.name for p in action.parameters} | {QVAR}
+    return any(is_variable(a) and a not in names for a in atom.args)
