@@ -47,7 +47,7 @@ def _user_errors() -> Iterator[None]:
         warnings.simplefilter("always")
         try:
             yield
-        except (InputError, PDDLError, PlannerUnavailableError) as exc:
+        except (InputError, PDDLError, PlannerUnavailableError, ValueError) as exc:
             _print_warnings(caught)
             typer.echo(f"error: {exc}", err=True)
             raise typer.Exit(2) from None
@@ -181,6 +181,69 @@ def f1_command(
     typer.echo(f"F1 {report.f1:.3f}  precision {report.precision:.3f}  recall {report.recall:.3f}")
     for name, a in report.per_action.items():
         typer.echo(f"  {name:24} F1 {a.f1:.3f}  missing {len(a.missing)}  extra {len(a.extra)}")
+
+
+def _options(pairs: list[str]) -> dict[str, object]:
+    out: dict[str, object] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise InputError(f"--opt takes key=value, got {pair!r}")
+        out[key.strip().replace("-", "_")] = value
+    return out
+
+
+@cli.command("run")
+def run_command(
+    env: Annotated[str, typer.Option(help="Environment name (see the registry).")] = "pddl",
+    domain: Annotated[Path | None, typer.Option(help="Ground-truth domain (pddl env).")] = None,
+    problem: Annotated[Path | None, typer.Option(help="Problem file (pddl env).")] = None,
+    opt: Annotated[
+        list[str] | None, typer.Option("--opt", help="Environment option key=value.")
+    ] = None,
+    proposer: Annotated[str, typer.Option(help="Backend of the six modules.")] = "symbolic",
+    seed: int = 0,
+    max_iterations: int = 100,
+    max_steps: int = 1000,
+    max_wall_s: float = 600.0,
+    planner_timeout: Annotated[float, typer.Option(help="Planner limit (W), seconds.")] = 30.0,
+    no_prospection: bool = False,
+    no_error_prediction: bool = False,
+    no_problem_check: bool = False,
+    no_hard_evidence: bool = False,
+    observability: Annotated[str | None, typer.Option(help="full or masked.")] = None,
+    as_json: JsonOption = False,
+    out: Annotated[Path | None, typer.Option(help="Write domain, problem, plan, trace.")] = None,
+) -> None:
+    """Learn the domain's action semantics by acting in the environment, then reach the goal."""
+    from app.induction.cli_run import RunRequest, execute_run
+
+    with _user_errors():
+        options = _options(opt or [])
+        if domain is not None:
+            options["domain_path"] = str(domain)
+        if problem is not None:
+            options["problem_path"] = str(problem)
+        if observability is not None:
+            options["observability"] = observability
+        request = RunRequest(
+            env=env,
+            options=options,
+            proposer=proposer,
+            seed=seed,
+            max_iterations=max_iterations,
+            max_steps=max_steps,
+            max_wall_s=max_wall_s,
+            planner_timeout_s=planner_timeout,
+            prospection=not no_prospection,
+            error_prediction=not no_error_prediction,
+            problem_check=not no_problem_check,
+            hard_evidence=not no_hard_evidence,
+        )
+        summary = execute_run(request, out=out, progress=None if as_json else typer.echo)
+    if as_json:
+        _emit_json(summary)
+    raise typer.Exit(0 if summary["goal_reached"] else 1)
 
 
 def main() -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from app.envs.base import Environment
 from app.induction.loop import World
+from app.induction.state import LoopConfig
 from app.induction.symbolic.errors import SymbolicErrorPredictor
 from app.induction.symbolic.goal import OracleGoalGenerator
 from app.induction.symbolic.problem import SymbolicProblemChecker, SymbolicProblemInit
@@ -17,7 +18,7 @@ class UnknownProposerError(ValueError):
     pass
 
 
-def build_world(env: Environment, proposer: str = "symbolic") -> World:
+def build_world(env: Environment, config: LoopConfig, proposer: str = "symbolic") -> World:
     if proposer not in PROPOSERS:
         raise UnknownProposerError(
             f"unknown proposer {proposer!r}; available: {', '.join(PROPOSERS)}"
@@ -31,5 +32,5 @@ def build_world(env: Environment, proposer: str = "symbolic") -> World:
         sampler=SymbolicSampler(),
         checker=SymbolicProblemChecker(),
         error_predictor=SymbolicErrorPredictor(skeleton),
-        semantics=SymbolicSemantics(),
+        semantics=SymbolicSemantics(use_failures=config.error_prediction),
     )

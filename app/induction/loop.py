@@ -12,10 +12,11 @@ what cannot be serialised: the environment and the modules.
 
 from __future__ import annotations
 
+import hashlib
 import random
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from app.belief import Belief, literal_key
@@ -38,6 +39,7 @@ from app.induction.symbolic.semantics import SemanticsProposal
 from app.pddl.grounding import universe
 from app.pddl.model import Atom, Domain, GroundAction, Problem
 from app.pddl.simulator import Simulator
+from app.pddl.writer import write_action
 from app.planner import plan
 
 MAX_STUCK = 2
@@ -55,6 +57,7 @@ class World:
     checker: ProblemChecker
     error_predictor: ErrorPredictor
     semantics: SemanticsGenerator
+    cache: dict[int, SemanticsProposal] = field(default_factory=dict)
 
 
 Record = dict[str, Any]
@@ -120,10 +123,15 @@ def _objects(world: World, problem: Problem) -> dict[str, tuple[str, ...]]:
 
 
 def proposal_of(state: LoopState, world: World) -> SemanticsProposal:
+    """The semantics proposed from every transition so far (computed once per new evidence:
+    transitions only grow within a run, so their count identifies them)."""
     assert state.problem is not None
-    return world.semantics.propose(
-        world.skeleton, state.transitions, _objects(world, state.problem), state.error
-    )
+    key = len(state.transitions)
+    if key not in world.cache:
+        world.cache[key] = world.semantics.propose(
+            world.skeleton, state.transitions, _objects(world, state.problem), state.error
+        )
+    return world.cache[key]
 
 
 def planning_problem(state: LoopState) -> Problem:
@@ -192,14 +200,14 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
         prospection=state.config.prospection,
         planner_timeout_s=state.config.planner_timeout_s,
         horizon=state.config.horizon,
-        plan_first=not state.planned,
+        plan_first=model_key(state) != state.failed_model,
     )
     trajectory = world.sampler.sample(context)
+    if context.plan_first and trajectory.source == "explore":
+        state = state.evolve(failed_model=model_key(state))
     record: Record = {"source": trajectory.source, "actions": [str(a) for a in trajectory.actions]}
     if trajectory.actions:
-        return state.evolve(
-            phase=Phase.EXECUTE, trajectory=trajectory, stuck=0, planned=False
-        ), record
+        return state.evolve(phase=Phase.EXECUTE, trajectory=trajectory, stuck=0), record
     if state.stuck >= MAX_STUCK:
         return _finish(
             state, Status.FAILED, "nothing left to try: no plan, no informative action"
@@ -345,8 +353,19 @@ def literal_key_of(literal: Literal) -> tuple[str, ...]:
     return literal_key(literal.formula())  # type: ignore[arg-type]
 
 
+def model_key(state: LoopState) -> str:
+    """Identifies the most likely domain: a model the planner failed with is not retried
+    (from another state of the same run) until the belief changes it."""
+    assert state.belief is not None
+    text = "\n".join(write_action(a) for _, a in sorted(state.belief.most_likely().items()))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def _validate(state: LoopState, world: World) -> tuple[LoopState, Record]:
     assert state.belief is not None
+    key = model_key(state)
+    if key == state.failed_model:
+        return state.evolve(phase=Phase.SAMPLE), {"planner": "skipped: model unchanged"}
     rng = _rng(state, 2)
     domain = domain_with(world.skeleton, state.belief.sample(rng))
     result = plan(
@@ -357,7 +376,7 @@ def _validate(state: LoopState, world: World) -> tuple[LoopState, Record]:
         record["plan"] = [str(a) for a in result.plan.steps]
         trajectory = Trajectory(tuple(result.plan.steps), "validation")
         return state.evolve(phase=Phase.EXECUTE, trajectory=trajectory, validating=True), record
-    return state.evolve(phase=Phase.SAMPLE, planned=True), record
+    return state.evolve(phase=Phase.SAMPLE, failed_model=key), record
 
 
 def _done(state: LoopState, world: World) -> tuple[LoopState, Record]:

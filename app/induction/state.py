@@ -74,7 +74,7 @@ class LoopState:
     belief: Belief | None = None
     trajectory: Trajectory | None = None
     validating: bool = False
-    planned: bool = False  # the planner already failed on this belief and state
+    failed_model: str = ""  # the most likely domain the planner last failed with
     last_failure: Transition | None = None
     error: PredictedError | None = None
     nes: int = 0
@@ -109,7 +109,7 @@ class LoopState:
             "belief": self.belief.to_json() if self.belief else None,
             "trajectory": _trajectory_json(self.trajectory),
             "validating": self.validating,
-            "planned": self.planned,
+            "failed_model": self.failed_model,
             "last_failure": self.last_failure.to_json() if self.last_failure else None,
             "error": dict(self.error.__dict__, action=_text(self.error.action))
             if self.error
@@ -148,7 +148,7 @@ class LoopState:
             if trajectory
             else None,
             validating=data["validating"],
-            planned=data["planned"],
+            failed_model=data["failed_model"],
             last_failure=Transition.from_json(data["last_failure"])
             if data["last_failure"]
             else None,

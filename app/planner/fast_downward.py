@@ -185,31 +185,37 @@ def run_in_process_group(command: list[str], workdir: Path, wall_timeout_s: floa
     process group was killed. A process that cannot be started is a
     :class:`PlannerUnavailableError`.
     """
-    with (
-        open(workdir / "stdout.log", "wb") as out,
-        open(workdir / "stderr.log", "wb") as err,
-    ):
-        try:
-            process = subprocess.Popen(
-                command,
-                cwd=workdir,
-                stdin=subprocess.DEVNULL,
-                stdout=out,
-                stderr=err,
-                start_new_session=True,
-            )
-        except OSError as exc:
-            raise PlannerUnavailableError(f"cannot start Fast Downward: {exc}") from exc
-        try:
-            return process.wait(timeout=wall_timeout_s)
-        except subprocess.TimeoutExpired:
+    # Output goes through pipes and communicate(), which wakes the moment the process
+    # exits; Popen.wait(timeout) would poll with sleeps of up to 50 ms on every call.
+    try:
+        process = subprocess.Popen(
+            command,
+            cwd=workdir,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            start_new_session=True,
+        )
+    except OSError as exc:
+        raise PlannerUnavailableError(f"cannot start Fast Downward: {exc}") from exc
+    try:
+        out, err = process.communicate(timeout=wall_timeout_s)
+    except subprocess.TimeoutExpired:
+        _kill_group(process.pid)
+        out, err = process.communicate()
+        _write_logs(workdir, out, err)
+        return None
+    finally:
+        if process.poll() is None:  # interrupted (e.g. KeyboardInterrupt): leave nothing
             _kill_group(process.pid)
             process.wait()
-            return None
-        finally:
-            if process.poll() is None:  # interrupted (e.g. KeyboardInterrupt): leave nothing
-                _kill_group(process.pid)
-                process.wait()
+    _write_logs(workdir, out, err)
+    return process.returncode
+
+
+def _write_logs(workdir: Path, out: bytes, err: bytes) -> None:
+    (workdir / "stdout.log").write_bytes(out)
+    (workdir / "stderr.log").write_bytes(err)
 
 
 def _kill_group(pgid: int) -> None:

@@ -26,7 +26,7 @@ from app.pddl.model import Action, Atom, Domain, GroundAction, Problem
 from app.pddl.simulator import Simulator
 from app.planner import PlannerStatus, plan
 
-MAX_GROUNDINGS = 3000  # per action schema, sampled with the seed when there are more
+MAX_GROUNDINGS = 500  # per action schema and step, sampled with the seed when there are more
 RESAMPLES = 3
 
 
@@ -128,17 +128,13 @@ def _best_action(
 ) -> tuple[GroundAction, bool] | None:
     best: tuple[tuple[int, float], float, GroundAction, bool] | None = None
     failures = [t for t in context.transitions if not t.succeeded]
+    keys = _state_keys(state)
     for action in context.skeleton.actions:
-        h = hypotheses.get(action.name)
-        schema = candidate_literals(context.skeleton, action, negative=False, equality=False)
-        literals = list(h.kept) if h is not None and h.known else schema
-        own_failures = [f for f in failures if f.action.name == action.name]
-        clauses = _failure_clauses(action, schema, own_failures)
-        suspicion = _suspicion(clauses)
+        schema = _Schema(context.skeleton, action, hypotheses.get(action.name), failures)
         for g in groundings.get(action.name, ()):
             if (state, g) in failed_here or g in chosen:
                 continue
-            scored = _score(action, h, literals, g, state, clauses, suspicion)
+            scored = schema.score(g, keys)
             if scored is None:
                 continue
             score, predictable = scored
@@ -150,35 +146,55 @@ def _best_action(
     return best[2], best[3]
 
 
-def _score(
-    action: Action,
-    hypothesis: ActionHypothesis | None,
-    literals: list[Literal],
-    g: GroundAction,
-    state: frozenset[Atom],
-    clauses: list[list[Literal]],
-    suspicion: dict[Literal, float],
-) -> tuple[tuple[int, float], bool] | None:
-    b = binding(action, g)
-    values = [literal_value(lit, b, state, frozenset()) for lit in literals]
-    false = [lit for lit, v in zip(literals, values, strict=True) if v is False]
-    repeated = 0.0 if len(set(g.args)) == len(g.args) else 5.0
-    if hypothesis is None or not hypothesis.known:
-        if _repeats_a_failure(action, g, state, clauses):
+class _Schema:
+    """One action's literals, compiled once, to score many of its groundings quickly."""
+
+    def __init__(
+        self,
+        domain: Domain,
+        action: Action,
+        hypothesis: ActionHypothesis | None,
+        failures: list[Transition],
+    ) -> None:
+        self.hypothesis = hypothesis
+        candidates = candidate_literals(domain, action, negative=False, equality=False)
+        own = [f for f in failures if f.action.name == action.name]
+        clauses = _failure_clauses(action, candidates, own)
+        self.clauses = [_compile(action, clause) for clause in clauses]
+        self.known = hypothesis is not None and hypothesis.known
+        literals = list(hypothesis.kept) if hypothesis is not None and self.known else candidates
+        self.compiled = _compile(action, literals)
+        suspicion = _suspicion(clauses)
+        self.weights = [_weight(lit) for lit in literals]
+        self.penalties = [
+            _weight(lit) * (PRIOR + 0.5 * suspicion.get(lit, 0.0)) for lit in literals
+        ]
+        confirmed = set(hypothesis.confirmed) if hypothesis is not None else set()
+        self.confirmed = [lit in confirmed for lit in literals]
+
+    def score(
+        self, g: GroundAction, keys: set[tuple[str, tuple[str, ...]]]
+    ) -> tuple[tuple[int, float], bool] | None:
+        args = g.args
+        repeated = 0.0 if len(set(args)) == len(args) else 5.0
+        if not self.known:
+            if any(not any(_value(c, args, keys) for c in clause) for clause in self.clauses):
+                return None  # every literal false at an earlier failure is still false
+            values = [_value(c, args, keys) for c in self.compiled]
+            # A prior with no LLM: preconditions are mostly atoms that relate the
+            # parameters, so true atoms count by how many parameters they tie together,
+            # false ones count against, more once failures have made them suspects.
+            support = sum(w for w, v in zip(self.weights, values, strict=True) if v)
+            against = sum(p for p, v in zip(self.penalties, values, strict=True) if not v)
+            return (TIER_UNKNOWN, support - against - repeated), False
+        values = [_value(c, args, keys) for c in self.compiled]
+        false = [i for i, v in enumerate(values) if not v]
+        assert self.hypothesis is not None
+        if not false:
+            return (TIER_KNOWN, 2.0 / (1 + self.hypothesis.successes) - repeated), True
+        if any(self.confirmed[i] for i in false) or len(false) > 3:
             return None
-        # A prior with no LLM: preconditions are mostly atoms that relate the parameters,
-        # so true atoms count by how many parameters they tie together, and false ones
-        # count against, more once failures have made them suspects.
-        support = sum(_weight(lit) for lit, v in zip(literals, values, strict=True) if v)
-        against = sum(_weight(lit) * (PRIOR + 0.5 * suspicion.get(lit, 0.0)) for lit in false)
-        return (TIER_UNKNOWN, support - against - repeated), False
-    if not false:
-        return (TIER_KNOWN, 2.0 / (1 + hypothesis.successes) - repeated), True
-    if any(lit in hypothesis.confirmed for lit in false):
-        return None
-    if len(false) <= 3:
         return (TIER_TEST, -float(len(false)) - repeated), False
-    return None
 
 
 # Exploration order: an action never seen to succeed, then a test of unconfirmed
@@ -201,6 +217,42 @@ def _suspicion(clauses: list[list[Literal]]) -> dict[Literal, float]:
     return {lit: 1.0 - p for lit, p in spared.items()}
 
 
+# Scoring evaluates many literals on many groundings: literals are compiled to a predicate
+# and argument positions, and the state to plain tuples, which hash much faster than atoms.
+_Compiled = tuple[str, tuple[int | str, ...], bool, bool]
+_KEYS: dict[int, tuple[frozenset[Atom], set[tuple[str, tuple[str, ...]]]]] = {}
+
+
+def _compile(action: Action, literals: list[Literal]) -> list[_Compiled]:
+    index = {p.name: i for i, p in enumerate(action.parameters)}
+    return [
+        (
+            lit.atom.predicate,
+            tuple(index.get(a, a) for a in lit.atom.args),
+            lit.positive,
+            lit.equality,
+        )
+        for lit in literals
+    ]
+
+
+def _state_keys(state: frozenset[Atom]) -> set[tuple[str, tuple[str, ...]]]:
+    cached = _KEYS.get(id(state))
+    if cached is None or cached[0] is not state:
+        _KEYS.clear()
+        cached = (state, {(a.predicate, a.args) for a in state})
+        _KEYS[id(state)] = cached
+    return cached[1]
+
+
+def _value(c: _Compiled, args: tuple[str, ...], keys: set[tuple[str, tuple[str, ...]]]) -> bool:
+    predicate, spec, positive, equality = c
+    ground = tuple(args[i] if isinstance(i, int) else i for i in spec)
+    if equality:
+        return (ground[0] == ground[1]) == positive
+    return ((predicate, ground) in keys) == positive
+
+
 def _failure_clauses(
     action: Action, literals: list[Literal], failures: list[Transition]
 ) -> list[list[Literal]]:
@@ -216,15 +268,3 @@ def _failure_clauses(
         if clause:
             clauses.append(clause)
     return clauses
-
-
-def _repeats_a_failure(
-    action: Action, g: GroundAction, state: frozenset[Atom], clauses: list[list[Literal]]
-) -> bool:
-    """Whether every literal false at some earlier failure is still false here (under this
-    binding), so the same missing precondition likely blocks it again."""
-    b = binding(action, g)
-    return any(
-        all(literal_value(lit, b, state, frozenset()) is False for lit in clause)
-        for clause in clauses
-    )

@@ -102,8 +102,12 @@ class SemanticsProposal:
 
 
 class SymbolicSemantics:
-    """The module: learns from every transition; failures are used only with error
-    prediction on (the paper's "without error message" ablation turns them off)."""
+    """The module. Failures are used only with error prediction on: without it (the paper's
+    "without error message" ablation) the learner cannot tell why an action failed, so it
+    learns from successes alone."""
+
+    def __init__(self, *, use_failures: bool = True) -> None:
+        self.use_failures = use_failures
 
     def propose(
         self,
@@ -112,7 +116,7 @@ class SymbolicSemantics:
         objects: Mapping[str, tuple[str, ...]],
         error: object | None,
     ) -> SemanticsProposal:
-        if error is None:
+        if not self.use_failures:
             transitions = [t for t in transitions if t.succeeded]
         return propose_semantics(skeleton, transitions, objects)
 

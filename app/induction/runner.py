@@ -1,0 +1,95 @@
+"""Run an induction to its end and summarise it; evaluation stays outside the learner.
+
+The learner sees only the environment's skeleton, task text, observations and (labelled)
+oracle goal. ``evaluate`` reads the environment's ground truth afterwards, for the metrics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
+
+from app.envs.base import Environment
+from app.induction.backends import build_world
+from app.induction.loop import Record, World, believed_domain, run, start
+from app.induction.state import LoopConfig, LoopState, Status
+from app.metrics import F1Report, f1_score
+from app.pddl.model import Domain, GroundAction, Problem
+from app.pddl.writer import write_domain, write_problem
+
+
+@dataclass(frozen=True)
+class InductionResult:
+    state: LoopState
+    domain: Domain  # the most likely learned domain
+    problem: Problem  # the inferred problem file
+    plan: tuple[GroundAction, ...]  # the actions that took the initial state to the goal
+    f1: F1Report | None  # against the ground truth, where the environment has one
+
+    @property
+    def goal_reached(self) -> bool:
+        return self.state.status is Status.SUCCEEDED
+
+    def summary(self) -> dict[str, Any]:
+        s = self.state
+        return {
+            "status": str(s.status),
+            "goal_reached": self.goal_reached,
+            "f1": self.f1.f1 if self.f1 else None,
+            "precision": self.f1.precision if self.f1 else None,
+            "recall": self.f1.recall if self.f1 else None,
+            "nr": s.nr,
+            "nes": s.nes,
+            "iterations": s.iteration,
+            "plan": [str(a) for a in self.plan],
+            "domain_pddl": write_domain(self.domain),
+            "problem_pddl": write_problem(self.problem),
+            "wall_s": round(s.wall_s, 3),
+            "llm_calls": 0,
+            "message": s.message,
+            "goal_source": s.goal.source if s.goal else None,
+        }
+
+
+def induce(
+    env: Environment,
+    config: LoopConfig,
+    *,
+    proposer: str = "symbolic",
+    on_step: Callable[[LoopState, Record, World], None] | None = None,
+) -> InductionResult:
+    world = build_world(env, config, proposer)
+    callback = (lambda state, record: on_step(state, record, world)) if on_step else None
+    state = run(start(config), world, callback)
+    return summarise(state, world, env)
+
+
+def summarise(state: LoopState, world: World, env: Environment) -> InductionResult:
+    domain = believed_domain(state, world)
+    assert state.problem is not None
+    return InductionResult(
+        state=state,
+        domain=domain,
+        problem=state.problem,
+        plan=successful_since_reset(state),
+        f1=evaluate(env, domain),
+    )
+
+
+def successful_since_reset(state: LoopState) -> tuple[GroundAction, ...]:
+    """The executed actions since the last reset that changed the state: a plan from the
+    initial state (a failed action changed nothing, so leaving it out changes nothing)."""
+    if not state.since_reset:
+        return ()
+    tail = state.transitions[-len(state.since_reset) :]
+    return tuple(t.action for t in tail if t.succeeded)
+
+
+def evaluate(env: Environment, learned: Domain) -> F1Report | None:
+    """F1 against the environment's ground truth: evaluation only, after the fact."""
+    try:
+        truth = env.ground_truth().domain
+    except NotImplementedError:
+        return None
+    return f1_score(truth, replace(learned, name=truth.name))

@@ -1,0 +1,170 @@
+"""The induction loop end to end on the pddl environment, with the symbolic backends."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from typing import Any
+
+import pytest
+
+from app.envs.base import Environment, GroundTruth, Observation, OracleGoal, StepResult
+from app.envs.pddl_env import PddlEnvironment
+from app.induction.backends import build_world
+from app.induction.loop import advance, replay_environment, run, start
+from app.induction.runner import induce, summarise
+from app.induction.state import LoopConfig, LoopState, Phase, Status
+from app.pddl.model import Domain, GroundAction
+from app.pddl.parser import parse_domain, parse_problem
+from tests.conftest import BENCHMARKS
+
+BLOCKS = BENCHMARKS / "blocksworld"
+
+
+def blocks_env(**options: Any) -> PddlEnvironment:
+    return PddlEnvironment.from_text(
+        (BLOCKS / "domain.pddl").read_text(), (BLOCKS / "p01.pddl").read_text(), **options
+    )
+
+
+def learner_view(summary: dict[str, Any]) -> dict[str, Any]:
+    """What the learner produced, without evaluation or timing."""
+    return {k: v for k, v in summary.items() if k not in {"f1", "precision", "recall", "wall_s"}}
+
+
+def test_blocksworld_is_learned_exactly_and_the_goal_reached() -> None:
+    env = blocks_env()
+    result = induce(env, LoopConfig(seed=0))
+    summary = result.summary()
+    assert summary["status"] == "succeeded" and summary["goal_reached"]
+    assert summary["f1"] == 1.0
+    assert summary["llm_calls"] == 0
+    assert "oracle goal" in summary["goal_source"]
+    # The plan it reports takes the true initial state to the goal.
+    truth = env.ground_truth()
+    from app.pddl.model import Plan
+    from app.pddl.simulator import validate_plan
+
+    assert validate_plan(truth.domain, truth.problem, Plan(result.plan)).valid
+    assert summary["nes"] == env.steps_taken
+
+
+def test_same_seed_same_result() -> None:
+    first = induce(blocks_env(), LoopConfig(seed=3)).summary()
+    second = induce(blocks_env(), LoopConfig(seed=3)).summary()
+    assert learner_view(first) == learner_view(second)
+
+
+def _run_recording(env: Environment, config: LoopConfig) -> list[LoopState]:
+    world = build_world(env, config)
+    states = [start(config)]
+    while not states[-1].finished:
+        states.append(advance(states[-1], world)[0])
+    return states
+
+
+@pytest.mark.parametrize("observability", ["full", "masked"])
+def test_resume_after_every_kind_of_step_gives_the_same_result(observability: str) -> None:
+    config = LoopConfig(seed=1)
+    baseline_env = blocks_env(observability=observability)
+    states = _run_recording(baseline_env, config)
+    final = states[-1]
+    expected = learner_view(
+        summarise(final, build_world(baseline_env, config), baseline_env).summary()
+    )
+    skeleton = baseline_env.skeleton()
+    kinds_seen: set[Phase] = set()
+    for index, state in enumerate(states[:-1]):
+        if state.phase in kinds_seen:
+            continue
+        kinds_seen.add(state.phase)
+        # Interrupt here: serialise through real JSON, restore in a fresh "process".
+        restored = LoopState.from_json(json.loads(json.dumps(state.to_json())), skeleton)
+        assert restored.to_json() == state.to_json()
+        env = blocks_env(observability=observability)
+        replay_environment(restored, env)
+        world = build_world(env, config)
+        resumed = run(restored, world)
+        got = learner_view(summarise(resumed, world, env).summary())
+        assert got == expected, f"resumed before step {index} ({state.phase}) differs"
+    assert kinds_seen >= {
+        Phase.INIT,
+        Phase.SAMPLE,
+        Phase.EXECUTE,
+        Phase.CHECK,
+        Phase.PREDICT,
+        Phase.UPDATE,
+        Phase.VALIDATE,
+    }
+
+
+class _OpaqueEnvironment(Environment):
+    """Only the protocol the learner may use; the ground truth is out of reach."""
+
+    name = "opaque"
+
+    def __init__(self, inner: PddlEnvironment) -> None:
+        super().__init__()
+        self._inner = inner
+        self.observability = inner.observability
+
+    def _reset(self, seed: int | None) -> Observation:
+        return self._inner.reset(seed)
+
+    def _step(self, action: GroundAction) -> StepResult:
+        return self._inner.step(action)
+
+    def skeleton(self) -> Domain:
+        return self._inner.skeleton()
+
+    @property
+    def task_text(self) -> str:
+        return self._inner.task_text
+
+    def oracle_goal(self) -> OracleGoal:
+        return self._inner.oracle_goal()
+
+    def ground_truth(self) -> GroundTruth:
+        raise AssertionError("the learner read the ground truth")
+
+
+def test_nothing_of_the_ground_truth_reaches_the_learner() -> None:
+    plain = induce(blocks_env(), LoopConfig(seed=0)).summary()
+    # 1. Behind a wrapper that refuses the ground truth, the learner does the same.
+    world_env = _OpaqueEnvironment(blocks_env())
+    config = LoopConfig(seed=0)
+    world = build_world(world_env, config)
+    state = run(start(config), world)
+    assert state.status is Status.SUCCEEDED and state.nes == plain["nes"]
+    # 2. Swapping the evaluation ground truth after construction changes only the F1.
+    env = blocks_env()
+    other = parse_domain((BENCHMARKS / "gripper" / "domain.pddl").read_text())
+    problem = env.ground_truth().problem
+    env.ground_truth = lambda: GroundTruth(other, problem)  # type: ignore[method-assign]
+    swapped = induce(env, LoopConfig(seed=0)).summary()
+    assert learner_view(swapped) == learner_view(plain)
+    assert swapped["f1"] != plain["f1"]
+
+
+@pytest.mark.parametrize(
+    "switch", ["prospection", "error_prediction", "problem_check", "hard_evidence"]
+)
+def test_each_ablation_still_runs_to_an_end(switch: str) -> None:
+    config = replace(LoopConfig(seed=0, max_steps=200), **{switch: False})
+    summary = induce(blocks_env(), config).summary()
+    assert summary["status"] in {"succeeded", "exhausted"}
+    assert summary["f1"] is not None and summary["f1"] > 0.5
+
+
+def test_step_budget_is_respected() -> None:
+    summary = induce(blocks_env(), LoopConfig(seed=0, max_steps=5)).summary()
+    assert summary["status"] == "exhausted" and summary["nes"] <= 5
+
+
+def test_problem_file_is_the_observed_one() -> None:
+    env = blocks_env()
+    result = induce(env, LoopConfig(seed=0))
+    truth = env.ground_truth().problem
+    assert result.problem.init == truth.init
+    assert {o.name for o in result.problem.objects} == {o.name for o in truth.objects}
+    assert parse_problem(result.summary()["problem_pddl"], env.skeleton()).goal == truth.goal
