@@ -14,19 +14,20 @@
 from __future__ import annotations
 
 import random
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
+from operator import itemgetter
 
 from app.induction.evidence import Transition
 from app.induction.lifting import Literal, binding, candidate_literals, literal_value
 from app.induction.modules import SamplingContext, Trajectory
 from app.induction.symbolic.semantics import ActionHypothesis
 from app.pddl.grounding import Grounder
-from app.pddl.model import Action, Atom, Domain, GroundAction, Problem
+from app.pddl.model import Action, Atom, Domain, GroundAction, Problem, TypedName
 from app.pddl.simulator import Simulator
 from app.planner import PlannerStatus, plan
 
-MAX_GROUNDINGS = 500  # per action schema and step, sampled with the seed when there are more
+MAX_GROUNDINGS = 250  # per action schema and step, sampled with the seed when there are more
 RESAMPLES = 3
 
 
@@ -83,8 +84,7 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     hypotheses = context.proposal.hypotheses if context.proposal else {}
     likely = domain_with(context.skeleton, context.belief.most_likely())
     failed_here = _failed_pairs(context.transitions)
-    grounder = Grounder(context.skeleton, context.problem)
-    groundings = _groundings(grounder.well_typed(), rng)
+    groundings = _groundings(_well_typed(context.skeleton, context.problem), rng)
     state = frozenset(context.problem.init)
     chosen: list[GroundAction] = []
     simulator = Simulator(likely, context.problem)
@@ -101,16 +101,42 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     return Trajectory(tuple(chosen), "explore", note)
 
 
+_WELL_TYPED: dict[tuple[int, tuple[TypedName, ...]], list[GroundAction]] = {}
+
+
+def _well_typed(skeleton: Domain, problem: Problem) -> list[GroundAction]:
+    """Every well-typed ground action; the objects stay the same over a run, so cached."""
+    key = (id(skeleton), problem.objects)
+    if key not in _WELL_TYPED:
+        if len(_WELL_TYPED) > 8:
+            _WELL_TYPED.clear()
+        _WELL_TYPED[key] = Grounder(skeleton, problem).well_typed()
+    return _WELL_TYPED[key]
+
+
 def _groundings(
     all_ground: list[GroundAction], rng: random.Random
 ) -> dict[str, list[GroundAction]]:
-    by_name: dict[str, list[GroundAction]] = {}
-    for g in all_ground:
-        by_name.setdefault(g.name, []).append(g)
-    for name, items in by_name.items():
-        if len(items) > MAX_GROUNDINGS:
-            by_name[name] = rng.sample(items, MAX_GROUNDINGS)
-    return by_name
+    by_name = _by_name(all_ground)
+    return {
+        name: rng.sample(items, MAX_GROUNDINGS) if len(items) > MAX_GROUNDINGS else items
+        for name, items in by_name.items()
+    }
+
+
+_BY_NAME: dict[int, tuple[list[GroundAction], dict[str, list[GroundAction]]]] = {}
+
+
+def _by_name(all_ground: list[GroundAction]) -> dict[str, list[GroundAction]]:
+    cached = _BY_NAME.get(id(all_ground))
+    if cached is None or cached[0] is not all_ground:
+        grouped: dict[str, list[GroundAction]] = {}
+        for g in all_ground:
+            grouped.setdefault(g.name, []).append(g)
+        _BY_NAME.clear()
+        cached = (all_ground, grouped)
+        _BY_NAME[id(all_ground)] = cached
+    return cached[1]
 
 
 def _failed_pairs(transitions: Sequence[Transition]) -> set[tuple[frozenset[Atom], GroundAction]]:
@@ -129,8 +155,12 @@ def _best_action(
     best: tuple[tuple[int, float], float, GroundAction, bool] | None = None
     failures = [t for t in context.transitions if not t.succeeded]
     keys = _state_keys(state)
+    recent = _recently_changed(context.transitions)
     for action in context.skeleton.actions:
-        schema = _Schema(context.skeleton, action, hypotheses.get(action.name), failures)
+        schema = _Schema(context.skeleton, action, hypotheses.get(action.name), failures, recent)
+        # An action that already failed twice here is likely blocked by something this
+        # state lacks: first change the state with what is known.
+        blocked = sum(1 for st, g in failed_here if st == state and g.name == action.name) >= 2
         for g in groundings.get(action.name, ()):
             if (state, g) in failed_here or g in chosen:
                 continue
@@ -138,6 +168,8 @@ def _best_action(
             if scored is None:
                 continue
             score, predictable = scored
+            if blocked and score[0] != TIER_KNOWN:
+                score = (TIER_BLOCKED, score[1])
             key = (score, rng.random(), g, predictable)
             if best is None or key[:2] > best[:2]:
                 best = key
@@ -155,12 +187,14 @@ class _Schema:
         action: Action,
         hypothesis: ActionHypothesis | None,
         failures: list[Transition],
+        recent: frozenset[str],
     ) -> None:
         self.hypothesis = hypothesis
+        self.recent = recent
         candidates = candidate_literals(domain, action, negative=False, equality=False)
         own = [f for f in failures if f.action.name == action.name]
         clauses = _failure_clauses(action, candidates, own)
-        self.clauses = [_compile(action, clause) for clause in clauses]
+        self.clauses = [_compile(action, clause) for clause in _minimal(clauses)]
         self.known = hypothesis is not None and hypothesis.known
         literals = list(hypothesis.kept) if hypothesis is not None and self.known else candidates
         self.compiled = _compile(action, literals)
@@ -186,7 +220,9 @@ class _Schema:
             # false ones count against, more once failures have made them suspects.
             support = sum(w for w, v in zip(self.weights, values, strict=True) if v)
             against = sum(p for p, v in zip(self.penalties, values, strict=True) if not v)
-            return (TIER_UNKNOWN, support - against - repeated), False
+            # Actions tend to chain on the objects the last action just changed.
+            focus = RECENT_BONUS * len(self.recent.intersection(args))
+            return (TIER_UNKNOWN, support - against + focus - repeated), False
         values = [_value(c, args, keys) for c in self.compiled]
         false = [i for i, v in enumerate(values) if not v]
         assert self.hypothesis is not None
@@ -199,8 +235,18 @@ class _Schema:
 
 # Exploration order: an action never seen to succeed, then a test of unconfirmed
 # precondition literals, then more data on an action believed applicable.
-TIER_UNKNOWN, TIER_TEST, TIER_KNOWN = 2, 1, 0
+TIER_UNKNOWN, TIER_TEST, TIER_KNOWN, TIER_BLOCKED = 2, 1, 0, -1
 PRIOR = 0.2  # the prior chance that a candidate literal is a precondition
+RECENT_BONUS = 2.0
+
+
+def _recently_changed(transitions: Sequence[Transition]) -> frozenset[str]:
+    """The objects in the atoms the last successful action changed."""
+    for t in reversed(transitions):
+        if t.succeeded:
+            changed = t.before.true_atoms ^ t.after.true_atoms
+            return frozenset(arg for atom in changed for arg in atom.args)
+    return frozenset()
 
 
 def _weight(literal: Literal) -> float:
@@ -219,38 +265,73 @@ def _suspicion(clauses: list[list[Literal]]) -> dict[Literal, float]:
 
 # Scoring evaluates many literals on many groundings: literals are compiled to a predicate
 # and argument positions, and the state to plain tuples, which hash much faster than atoms.
-_Compiled = tuple[str, tuple[int | str, ...], bool, bool]
-_KEYS: dict[int, tuple[frozenset[Atom], set[tuple[str, tuple[str, ...]]]]] = {}
+_Key = tuple[str, tuple[str, ...]]
+_Compiled = tuple[Callable[[tuple[str, ...]], _Key], bool]
+_KEYS: dict[int, tuple[frozenset[Atom], set[_Key]]] = {}
+
+
+def _key_function(predicate: str, spec: tuple[int | str, ...]) -> Callable[[tuple[str, ...]], _Key]:
+    if all(isinstance(i, int) for i in spec):
+        if len(spec) >= 2:
+            pick = itemgetter(*spec)
+            return lambda args: (predicate, pick(args))
+        if len(spec) == 1:
+            i = int(spec[0])
+            return lambda args: (predicate, (args[i],))
+        return lambda args: (predicate, ())
+    return lambda args: (predicate, tuple(args[i] if isinstance(i, int) else i for i in spec))
 
 
 def _compile(action: Action, literals: list[Literal]) -> list[_Compiled]:
+    """Each literal as a function from a grounding's arguments to the state key it reads;
+    an equality literal reads the key ("=", (a, b)), true exactly when a equals b."""
     index = {p.name: i for i, p in enumerate(action.parameters)}
-    return [
-        (
-            lit.atom.predicate,
-            tuple(index.get(a, a) for a in lit.atom.args),
-            lit.positive,
-            lit.equality,
-        )
-        for lit in literals
-    ]
+    out: list[_Compiled] = []
+    for lit in literals:
+        spec = tuple(index.get(a, a) for a in lit.atom.args)
+        if lit.equality:
+            out.append((_equality_key(spec), lit.positive))
+        else:
+            out.append((_key_function(lit.atom.predicate, spec), lit.positive))
+    return out
 
 
-def _state_keys(state: frozenset[Atom]) -> set[tuple[str, tuple[str, ...]]]:
+_SAME = ("=", ("same",))
+_DIFFERENT = ("=", ("different",))
+
+
+def _equality_key(spec: tuple[int | str, ...]) -> Callable[[tuple[str, ...]], _Key]:
+    terms = _key_function("=", spec)
+
+    def key(args: tuple[str, ...]) -> _Key:
+        left, right = terms(args)[1]
+        return _SAME if left == right else _DIFFERENT
+
+    return key
+
+
+def _state_keys(state: frozenset[Atom]) -> set[_Key]:
     cached = _KEYS.get(id(state))
     if cached is None or cached[0] is not state:
         _KEYS.clear()
-        cached = (state, {(a.predicate, a.args) for a in state})
+        cached = (state, {(a.predicate, a.args) for a in state} | {_SAME})
         _KEYS[id(state)] = cached
     return cached[1]
 
 
-def _value(c: _Compiled, args: tuple[str, ...], keys: set[tuple[str, tuple[str, ...]]]) -> bool:
-    predicate, spec, positive, equality = c
-    ground = tuple(args[i] if isinstance(i, int) else i for i in spec)
-    if equality:
-        return (ground[0] == ground[1]) == positive
-    return ((predicate, ground) in keys) == positive
+def _value(c: _Compiled, args: tuple[str, ...], keys: set[_Key]) -> bool:
+    key_of, positive = c
+    return (key_of(args) in keys) == positive
+
+
+def _minimal(clauses: list[list[Literal]], keep: int = 24) -> list[list[Literal]]:
+    """The clauses no smaller clause is contained in, smallest first: when every literal of
+    a clause is false, so is every literal of each clause inside it, so those decide."""
+    out: list[frozenset[Literal]] = []
+    for clause in sorted({frozenset(c) for c in clauses}, key=len):
+        if not any(kept <= clause for kept in out):
+            out.append(clause)
+    return [sorted(c, key=str) for c in out[:keep]]
 
 
 def _failure_clauses(
