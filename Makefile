@@ -14,9 +14,10 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-## Plan a bundled blocksworld problem with Fast Downward and print the plan.
+## Learn blocksworld's actions by acting (symbolic backends), print the domain and its F1.
 run: $(STAMP)
-	$(BIN)/psalmv plan benchmarks/pddl/blocksworld/domain.pddl benchmarks/pddl/blocksworld/p01.pddl
+	$(BIN)/psalmv run --env pddl --domain benchmarks/pddl/blocksworld/domain.pddl \
+		--problem benchmarks/pddl/blocksworld/p01.pddl --seed 0 --out out/blocksworld
 
 ## The whole suite: lint, types, tests.
 test: $(STAMP) lint typecheck

@@ -140,3 +140,88 @@ def test_unsolvable_exits_1_with_partial_plan(tmp_path: Path) -> None:
     assert run.returncode == 1
     out = json.loads(run.stdout)
     assert out["status"] == "unsolvable" and out["partial"] is True and out["plan"]
+
+
+def test_run_learns_blocksworld_and_writes_outputs(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    run = psalmv(
+        "run",
+        "--domain",
+        BLOCKS / "domain.pddl",
+        "--problem",
+        BLOCKS / "p01.pddl",
+        "--json",
+        "--out",
+        out,
+    )
+    assert run.returncode == 0, run.stderr
+    summary = json.loads(run.stdout)
+    assert summary["status"] == "succeeded" and summary["goal_reached"] is True
+    assert summary["f1"] == 1.0 and summary["llm_calls"] == 0
+    for key in ("nr", "nes", "iterations", "plan", "domain_pddl", "problem_pddl", "wall_s"):
+        assert key in summary
+    assert sorted(p.name for p in out.iterdir()) == [
+        "domain.pddl",
+        "plan.txt",
+        "problem.pddl",
+        "trace.json",
+    ]
+    check = psalmv("validate", BLOCKS / "domain.pddl", BLOCKS / "p01.pddl", out / "plan.txt")
+    assert check.returncode == 0, check.stdout
+    learned = psalmv("f1", BLOCKS / "domain.pddl", out / "domain.pddl", "--json")
+    assert json.loads(learned.stdout)["f1"] == 1.0
+
+
+def test_run_progress_without_json() -> None:
+    run = psalmv("run", "--domain", BLOCKS / "domain.pddl", "--problem", BLOCKS / "p01.pddl")
+    assert run.returncode == 0
+    assert "iteration" in run.stdout and "NES" in run.stdout and "F1 1.000" in run.stdout
+
+
+def test_run_bad_inputs_are_clear_errors(tmp_path: Path) -> None:
+    run = psalmv("run", "--env", "nowhere")
+    assert run.returncode == 2 and "nowhere" in run.stderr and "pddl" in run.stderr
+    no_actions = tmp_path / "d.pddl"
+    no_actions.write_text(
+        "(define (domain blocks) (:predicates (on ?x ?y) (ontable ?x) (clear ?x) (handempty)"
+        " (holding ?x)))"
+    )
+    run = psalmv("run", "--domain", no_actions, "--problem", BLOCKS / "p01.pddl")
+    assert run.returncode == 2 and "no actions" in run.stderr
+    mismatch = tmp_path / "p.pddl"
+    mismatch.write_text(
+        "(define (problem p) (:domain blocks) (:objects a) (:init (on a zz)) (:goal (clear a)))"
+    )
+    run = psalmv("run", "--domain", BLOCKS / "domain.pddl", "--problem", mismatch)
+    assert run.returncode == 2 and "undeclared object 'zz'" in run.stderr
+    run = psalmv(
+        "run",
+        "--domain",
+        BLOCKS / "domain.pddl",
+        "--problem",
+        BLOCKS / "p01.pddl",
+        "--observability",
+        "sideways",
+    )
+    assert run.returncode == 2 and "observability" in run.stderr
+    run = psalmv(
+        "run",
+        "--domain",
+        BLOCKS / "domain.pddl",
+        "--problem",
+        BLOCKS / "p01.pddl",
+        "--proposer",
+        "oracle",
+    )
+    assert run.returncode == 2 and "proposer" in run.stderr
+    run = psalmv(
+        "run",
+        "--domain",
+        BLOCKS / "domain.pddl",
+        "--problem",
+        BLOCKS / "p01.pddl",
+        "--max-steps",
+        "0",
+    )
+    assert run.returncode == 2 and "max-steps" in run.stderr
+    assert "Traceback" not in run.stderr

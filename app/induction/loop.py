@@ -77,7 +77,8 @@ def advance(state: LoopState, world: World) -> tuple[LoopState, Record]:
     elapsed = time.monotonic() - started
     record = {"phase": str(state.phase), "iteration": state.iteration, **record}
     new_state = new_state.evolve(wall_s=state.wall_s + elapsed, records=(*state.records, record))
-    if new_state.phase is not Phase.DONE and new_state.wall_s > state.config.max_wall_s:
+    over_time = new_state.wall_s > state.config.max_wall_s
+    if new_state.status is Status.RUNNING and not new_state.finished and over_time:
         new_state = _finish(new_state, Status.EXHAUSTED, "wall-time budget spent")
     return new_state, record
 
@@ -275,7 +276,8 @@ def _execute(state: LoopState, world: World) -> tuple[LoopState, Record]:
         "done": done,
     }
     if done:
-        return _finish(new, Status.SUCCEEDED, "goal reached"), record
+        # One last belief update, so the domain returned holds what this run observed.
+        return new.evolve(phase=Phase.UPDATE, status=Status.SUCCEEDED), record
     if (
         nes >= state.config.max_steps
         and failure is None
@@ -341,12 +343,17 @@ def _update(state: LoopState, world: World) -> tuple[LoopState, Record]:
                 belief = belief.with_evidence(name, keys)
                 ruled += len(keys)
     next_phase = Phase.SAMPLE if state.validating else Phase.VALIDATE
+    if state.status is Status.SUCCEEDED:
+        next_phase = Phase.DONE
     record = {
         "learned_actions": sorted(proposal.actions),
         "ruled_out": ruled,
         "unexplained_failures": sum(h.unexplained_failures for h in proposal.hypotheses.values()),
     }
-    return state.evolve(phase=next_phase, belief=belief), record
+    new = state.evolve(phase=next_phase, belief=belief)
+    if next_phase is Phase.DONE:
+        new = _finish(new, Status.SUCCEEDED, "goal reached")
+    return new, record
 
 
 def literal_key_of(literal: Literal) -> tuple[str, ...]:

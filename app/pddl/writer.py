@@ -6,6 +6,7 @@ makes text hashes usable as version identities.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import replace
 
@@ -56,7 +57,13 @@ def typed_list(names: Iterable[TypedName]) -> str:
 
 
 def _number(value: float) -> str:
-    return str(int(value)) if float(value).is_integer() else repr(value)
+    """Plain decimal notation: PDDL has no exponents, infinities or NaN."""
+    if not math.isfinite(value):
+        raise ValueError(f"PDDL cannot write the number {value!r}")
+    if float(value).is_integer():
+        return str(int(value))
+    text = repr(value)
+    return text if "e" not in text else f"{value:.20f}".rstrip("0")
 
 
 def numeric(expression: NumericExpression) -> str:

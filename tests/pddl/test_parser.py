@@ -38,6 +38,7 @@ from app.pddl.parser import (
     parse_plan,
     parse_problem,
 )
+from app.pddl.writer import effect as effect_text
 from app.pddl.writer import write_domain, write_plan, write_problem
 from tests.conftest import benchmark_domains, benchmark_problems
 
@@ -282,3 +283,11 @@ def test_problem_errors_against_the_domain(problem: str, message: str) -> None:
     )
     with pytest.raises(PDDLSemanticError, match=message):
         parse_problem(f"(define (problem x) (:domain d) {problem})", domain)
+
+
+def test_small_numbers_are_written_without_exponent() -> None:
+    tiny = Increase(FunctionTerm("total-cost"), Number(1e-05))
+    assert "e-" not in effect_text(tiny)
+    assert parse_effect(effect_text(tiny)) == tiny
+    with pytest.raises(ValueError, match="cannot write"):
+        effect_text(Increase(FunctionTerm("total-cost"), Number(float("inf"))))

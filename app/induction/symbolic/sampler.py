@@ -22,13 +22,14 @@ from app.induction.evidence import Transition
 from app.induction.lifting import Literal, binding, candidate_literals, literal_value
 from app.induction.modules import SamplingContext, Trajectory
 from app.induction.symbolic.semantics import ActionHypothesis
-from app.pddl.grounding import Grounder
+from app.pddl.grounding import Grounder, ObjectTable
 from app.pddl.model import Action, Atom, Domain, GroundAction, Problem, TypedName
 from app.pddl.simulator import Simulator
 from app.planner import PlannerStatus, plan
 
 MAX_GROUNDINGS = 250  # per action schema and step, sampled with the seed when there are more
 RESAMPLES = 3
+BEAM_WIDTH = 12  # groundings built by beam search per action schema and step
 
 
 def domain_with(skeleton: Domain, actions: dict[str, Action]) -> Domain:
@@ -156,12 +157,15 @@ def _best_action(
     failures = [t for t in context.transitions if not t.succeeded]
     keys = _state_keys(state)
     recent = _recently_changed(context.transitions)
+    table = ObjectTable(context.skeleton, context.problem)
     for action in context.skeleton.actions:
         schema = _Schema(context.skeleton, action, hypotheses.get(action.name), failures, recent)
+        candidates = list(groundings.get(action.name, ()))
+        candidates += [g for g in schema.beam(action, table, keys) if g not in candidates]
         # An action that already failed twice here is likely blocked by something this
         # state lacks: first change the state with what is known.
         blocked = sum(1 for st, g in failed_here if st == state and g.name == action.name) >= 2
-        for g in groundings.get(action.name, ()):
+        for g in candidates:
             if (state, g) in failed_here or g in chosen:
                 continue
             scored = schema.score(g, keys)
@@ -198,13 +202,50 @@ class _Schema:
         self.known = hypothesis is not None and hypothesis.known
         literals = list(hypothesis.kept) if hypothesis is not None and self.known else candidates
         self.compiled = _compile(action, literals)
+        index = {p.name: i for i, p in enumerate(action.parameters)}
+        self.last_position = [
+            max((index[a] for a in lit.atom.args if a in index), default=-1) for lit in literals
+        ]
         suspicion = _suspicion(clauses)
-        self.weights = [_weight(lit) for lit in literals]
+        self.weights = [_weight(lit) + _name_prior(lit) for lit in literals]
         self.penalties = [
             _weight(lit) * (PRIOR + 0.5 * suspicion.get(lit, 0.0)) for lit in literals
         ]
         confirmed = set(hypothesis.confirmed) if hypothesis is not None else set()
         self.confirmed = [lit in confirmed for lit in literals]
+
+    def beam(
+        self, action: Action, table: ObjectTable, keys: set[_Key], width: int = BEAM_WIDTH
+    ) -> list[GroundAction]:
+        """The groundings whose literals look most satisfied, built one parameter at a time
+        (a literal counts once all its parameters are bound): random sampling rarely hits
+        the few bindings that relate the right objects in a large untyped problem."""
+        params = action.parameters
+        beams: list[tuple[float, tuple[str, ...]]] = [(0.0, ())]
+        by_arity = self._by_last_parameter(len(params))
+        for position, param in enumerate(params):
+            grown: list[tuple[float, tuple[str, ...]]] = []
+            for score, partial in beams:
+                for obj in table.of_types(param.types):
+                    if obj in partial:
+                        continue
+                    args = (*partial, obj)
+                    gain = sum(
+                        (w if _value(c, args, keys) else -p) for c, w, p in by_arity[position]
+                    )
+                    grown.append((score + gain, args))
+            grown.sort(key=lambda item: -item[0])
+            beams = grown[:width]
+        return [GroundAction(action.name, args) for _, args in beams]
+
+    def _by_last_parameter(self, n: int) -> list[list[tuple[_Compiled, float, float]]]:
+        """Literals grouped by the last parameter position they read (-1: none, at 0)."""
+        groups: list[list[tuple[_Compiled, float, float]]] = [[] for _ in range(max(n, 1))]
+        for c, w, p, last in zip(
+            self.compiled, self.weights, self.penalties, self.last_position, strict=True
+        ):
+            groups[max(last, 0)].append((c, w, p))
+        return groups
 
     def score(
         self, g: GroundAction, keys: set[tuple[str, tuple[str, ...]]]
@@ -238,6 +279,25 @@ class _Schema:
 TIER_UNKNOWN, TIER_TEST, TIER_KNOWN, TIER_BLOCKED = 2, 1, 0, -1
 PRIOR = 0.2  # the prior chance that a candidate literal is a precondition
 RECENT_BONUS = 2.0
+
+
+NAME_BONUS = 4.0
+
+
+def _stem(name: str) -> str:
+    return "".join(ch for ch in name.lower() if ch.isalpha())
+
+
+def _name_prior(literal: Literal) -> float:
+    """The skeleton's parameter names carry meaning (``?truck``, ``?loc``), as they do for an
+    LLM: a unary atom whose predicate is named like its parameter (``(truck ?truck)``,
+    ``(location ?loc)``) is likely the parameter's type test, so likely a precondition."""
+    if not literal.positive or len(literal.atom.args) != 1:
+        return 0.0
+    param, predicate = _stem(literal.atom.args[0]), _stem(literal.atom.predicate)
+    if len(param) < 3 or len(predicate) < 3:
+        return 0.0
+    return NAME_BONUS if predicate.startswith(param) or param.startswith(predicate) else 0.0
 
 
 def _recently_changed(transitions: Sequence[Transition]) -> frozenset[str]:

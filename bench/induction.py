@@ -1,0 +1,190 @@
+"""Induction benchmark: the symbolic PSALM-V loop on p01 of every benchmark domain.
+
+Run by hand (not a test), e.g.
+
+    .venv/bin/python bench/induction.py --mode full
+    .venv/bin/python bench/induction.py --mode masked --mask 0.2
+    .venv/bin/python bench/induction.py --mode ablations --domains blocksworld,gripper
+
+Each run is its own process (two at a time by default); results go to
+``bench/results/induction-<mode>.md`` and ``.csv`` with the command that made them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import platform
+import statistics
+import sys
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+BENCHMARKS = ROOT / "benchmarks" / "pddl"
+ABLATIONS = ("prospection", "error_prediction", "problem_check", "hard_evidence")
+Job = tuple[str, str, dict[str, Any], dict[str, Any]]
+FIELDS = (
+    "domain",
+    "setting",
+    "status",
+    "goal",
+    "f1",
+    "precision",
+    "recall",
+    "nes",
+    "nr",
+    "iterations",
+    "wall_s",
+)
+
+
+def run_one(job: Job) -> dict[str, Any]:
+    """One induction in a fresh process; errors are results, not crashes."""
+    domain, setting, env_options, config_changes = job
+    warnings.simplefilter("ignore")
+    from app.envs.pddl_env import PddlEnvironment
+    from app.induction.runner import induce
+    from app.induction.state import LoopConfig
+
+    folder = BENCHMARKS / domain
+    started = time.monotonic()
+    try:
+        env = PddlEnvironment.from_text(
+            (folder / "domain.pddl").read_text(), (folder / "p01.pddl").read_text(), **env_options
+        )
+        summary = induce(env, replace(LoopConfig(), **config_changes)).summary()
+    except Exception as exc:  # report, keep going with the other domains
+        return {
+            "domain": domain,
+            "setting": setting,
+            "status": f"error: {exc}"[:80],
+            "goal": False,
+            "f1": 0.0,
+            "precision": 0.0,
+            "recall": 0.0,
+            "nes": 0,
+            "nr": 0,
+            "iterations": 0,
+            "wall_s": round(time.monotonic() - started, 1),
+        }
+    return {
+        "domain": domain,
+        "setting": setting,
+        "status": summary["status"],
+        "goal": summary["goal_reached"],
+        "f1": summary["f1"] or 0.0,
+        "precision": summary["precision"] or 0.0,
+        "recall": summary["recall"] or 0.0,
+        "nes": summary["nes"],
+        "nr": summary["nr"],
+        "iterations": summary["iterations"],
+        "wall_s": round(summary["wall_s"], 1),
+    }
+
+
+def jobs(
+    args: argparse.Namespace, domains: list[str]
+) -> list[tuple[str, str, dict[str, Any], dict[str, Any]]]:
+    base = {
+        "max_wall_s": args.wall,
+        "max_steps": args.max_steps,
+        "max_iterations": args.max_iterations,
+        "seed": args.seed,
+    }
+    if args.mode == "full":
+        return [(d, "full", {}, base) for d in domains]
+    if args.mode == "masked":
+        options = {"observability": "masked", "mask_fraction": args.mask, "seed": args.seed}
+        return [(d, f"masked {args.mask:.0%}", options, base) for d in domains]
+    out = []
+    for d in domains:
+        out.append((d, "all on", {}, base))
+        out += [(d, f"no {a.replace('_', ' ')}", {}, {**base, a: False}) for a in ABLATIONS]
+    return out
+
+
+def table(rows: list[dict[str, Any]]) -> list[str]:
+    lines = ["| " + " | ".join(FIELDS) + " |", "|" + "---|" * len(FIELDS)]
+    for r in rows:
+        cells = [
+            f"{r[f]:.3f}" if isinstance(r[f], float) and f != "wall_s" else str(r[f])
+            for f in FIELDS
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
+    lines = [
+        "| setting | domains | mean F1 | goal reached | mean NES | mean NR |",
+        "|---|---|---|---|---|---|",
+    ]
+    for setting in dict.fromkeys(r["setting"] for r in rows):
+        group = [r for r in rows if r["setting"] == setting]
+        lines.append(
+            f"| {setting} | {len(group)} | {statistics.mean(r['f1'] for r in group):.3f} | "
+            f"{sum(r['goal'] for r in group)}/{len(group)} "
+            f"({sum(r['goal'] for r in group) / len(group):.0%}) | "
+            f"{statistics.mean(r['nes'] for r in group):.1f} | "
+            f"{statistics.mean(r['nr'] for r in group):.2f} |"
+        )
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--mode", choices=("full", "masked", "ablations"), default="full")
+    parser.add_argument("--mask", type=float, default=0.2)
+    parser.add_argument("--domains", default="", help="comma-separated; default: all")
+    parser.add_argument("--wall", type=float, default=120.0, help="wall budget per run, s")
+    parser.add_argument("--max-steps", type=int, default=1000)
+    parser.add_argument("--max-iterations", type=int, default=300)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=ROOT / "bench" / "results")
+    args = parser.parse_args()
+    domains = [d.strip() for d in args.domains.split(",") if d.strip()] or sorted(
+        p.name for p in BENCHMARKS.iterdir() if (p / "p01.pddl").exists()
+    )
+    todo = jobs(args, domains)
+    started = time.monotonic()
+    with ProcessPoolExecutor(args.workers, max_tasks_per_child=1) as pool:
+        rows = []
+        for row in pool.map(run_one, todo):
+            print(" ".join(f"{k}={row[k]}" for k in FIELDS), flush=True)
+            rows.append(row)
+    args.out.mkdir(parents=True, exist_ok=True)
+    stem = args.out / f"induction-{args.mode}"
+    with open(f"{stem}.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=FIELDS)
+        writer.writeheader()
+        writer.writerows(rows)
+    command = "python bench/induction.py " + " ".join(sys.argv[1:])
+    text = [
+        f"# Induction benchmark: {args.mode}",
+        "",
+        f"`{command}` on {datetime.now(UTC):%Y-%m-%d %H:%M} UTC, {platform.machine()}, "
+        f"Python {platform.python_version()}; symbolic backends, p01 of each domain, "
+        f"seed {args.seed}, budget per run: {args.wall:.0f} s wall, {args.max_steps} steps, "
+        f"{args.max_iterations} iterations; {time.monotonic() - started:.0f} s in all with "
+        f"{args.workers} workers.",
+        "",
+        *summary_lines(rows),
+        "",
+        *table(rows),
+        "",
+    ]
+    Path(f"{stem}.md").write_text("\n".join(text))
+    print("\n".join(summary_lines(rows)))
+
+
+if __name__ == "__main__":
+    main()
