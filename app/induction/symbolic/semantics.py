@@ -164,7 +164,9 @@ def learn_action(
         return ActionHypothesis(action.name, 0, len(failures))
     candidates = candidate_literals(domain, action, negative=caps.negative, equality=caps.equality)
     kept, ruled_out = _split_by_successes(action, candidates, successes)
-    precondition: list[Formula] = [lit.formula() for lit in kept]
+    precondition: list[Formula] = [
+        lit.formula() for lit in kept if lit.positive or _blamed(action, lit, failures)
+    ]
     confirmed: list[Literal] = []
     unexplained = 0
     for failure in failures:
@@ -210,6 +212,20 @@ def _split_by_successes(
         )
         (ruled_out if seen_false else kept).append(lit)
     return kept, ruled_out
+
+
+def _blamed(action: Action, literal: Literal, failures: list[Transition]) -> bool:
+    """Whether some failure had this literal false, so it may be what that failure lacked.
+
+    Negative literals and disequalities are proposed only then: almost every atom is false
+    in almost every state, so "held before every success" keeps hundreds of them that no
+    observation distinguishes from chance (they stay in ``kept``, and in the report).
+    """
+    return any(
+        literal_value(literal, binding(action, f.action), f.before.true_atoms, f.before.hidden)
+        is False
+        for f in failures
+    )
 
 
 def _false_literals(action: Action, literals: list[Literal], t: Transition) -> list[Literal]:
@@ -342,6 +358,10 @@ def _effects_for(
                 notes.append(f"{make.__name__.lower()} {atom} only sometimes: needs a when")
                 continue
             condition = _condition(domain, terms, positive, negative, caps)
+            if condition == [] and qvars:
+                # Nothing seen the effect spare any object: "every object" would claim more
+                # than was seen, so condition it on what held for each object it reached.
+                condition = _shared_facts(domain, terms, positive, qvars[0].name)
             if condition is None:
                 notes.append(f"{make.__name__.lower()} {atom}: no condition separates the cases")
                 continue
@@ -385,6 +405,23 @@ def _condition(
         chosen.append(best)
         remaining = [i for i in remaining if i not in best_cover]
     return chosen
+
+
+def _shared_facts(
+    domain: Domain,
+    terms: tuple[TypedName, ...],
+    positive: list[tuple[Transition, dict[str, str]]],
+    qvar: str,
+) -> list[Literal]:
+    """Positive atoms about ``qvar`` that held before every case the effect reached."""
+    return [
+        Literal(atom)
+        for atom in lifted_atoms(domain, terms, must_use=frozenset({qvar}))
+        if all(
+            literal_value(Literal(atom), b, t.before.true_atoms, t.before.hidden) is not False
+            for t, b in positive
+        )
+    ]
 
 
 def _conjunction(literals: list[Literal]) -> Formula:
