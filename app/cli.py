@@ -184,12 +184,17 @@ def f1_command(
 
 
 def _options(pairs: list[str]) -> dict[str, object]:
+    """``key=value`` pairs; a value that reads as JSON (3, 0.2, true) is taken as such."""
     out: dict[str, object] = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep or not key:
             raise InputError(f"--opt takes key=value, got {pair!r}")
-        out[key.strip().replace("-", "_")] = value
+        try:
+            parsed: object = json.loads(value)
+        except json.JSONDecodeError:
+            parsed = value
+        out[key.strip().replace("-", "_")] = parsed
     return out
 
 
@@ -216,7 +221,7 @@ def run_command(
     out: Annotated[Path | None, typer.Option(help="Write domain, problem, plan, trace.")] = None,
 ) -> None:
     """Learn the domain's action semantics by acting in the environment, then reach the goal."""
-    from app.induction.cli_run import RunRequest, execute_run
+    from app.induction.cli_run import RunRequest, execute_run, prepare_run
 
     with _user_errors():
         options = _options(opt or [])
@@ -240,7 +245,9 @@ def run_command(
             problem_check=not no_problem_check,
             hard_evidence=not no_hard_evidence,
         )
-        summary = execute_run(request, out=out, progress=None if as_json else typer.echo)
+        prepared = prepare_run(request, out)
+    # Outside the input-error guard: a failure from here on is ours, not the user's input.
+    summary = execute_run(prepared, progress=None if as_json else typer.echo)
     if as_json:
         _emit_json(summary)
     raise typer.Exit(0 if summary["goal_reached"] else 1)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -10,6 +11,7 @@ from typing import Any
 
 from app.envs import make_environment
 from app.envs.base import Environment
+from app.induction.backends import PROPOSERS, UnknownProposerError
 from app.induction.loop import Record, World, believed_domain
 from app.induction.runner import InductionResult, evaluate, induce
 from app.induction.state import LoopConfig, LoopState, Phase
@@ -36,8 +38,10 @@ class RunRequest:
         for name in ("max_iterations", "max_steps"):
             if getattr(self, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be at least 1")
-        if self.planner_timeout_s <= 0 or self.max_wall_s <= 0:
-            raise ValueError("time limits must be positive")
+        for name in ("planner_timeout_s", "max_wall_s"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a positive number of seconds, got {value}")
         return LoopConfig(
             seed=self.seed,
             max_iterations=self.max_iterations,
@@ -51,19 +55,44 @@ class RunRequest:
         )
 
 
-def execute_run(
-    request: RunRequest,
-    *,
-    out: Path | None = None,
-    progress: Callable[[str], None] | None = None,
-) -> dict[str, Any]:
+@dataclass(frozen=True)
+class PreparedRun:
+    """A request whose inputs were all checked: environment built, output folder usable."""
+
+    env: Environment
+    config: LoopConfig
+    proposer: str
+    out: Path | None
+
+
+def prepare_run(request: RunRequest, out: Path | None = None) -> PreparedRun:
+    """Everything that can be wrong with the input fails here, before any step is taken."""
     config = request.config()
+    if request.proposer not in PROPOSERS:
+        raise UnknownProposerError(
+            f"unknown proposer {request.proposer!r}; available: {', '.join(PROPOSERS)}"
+        )
     env = make_environment(request.env, request.options)
-    reporter = _Progress(env, progress) if progress else None
-    result = induce(env, config, proposer=request.proposer, on_step=reporter)
-    summary = result.summary()
     if out is not None:
-        write_outputs(out, result, summary)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            probe = out / ".psalmv-write-test"
+            probe.write_text("")
+            probe.unlink()
+        except OSError as exc:
+            raise ValueError(f"--out {out}: cannot write there ({exc.strerror})") from None
+    return PreparedRun(env, config, request.proposer, out)
+
+
+def execute_run(
+    prepared: PreparedRun, *, progress: Callable[[str], None] | None = None
+) -> dict[str, Any]:
+    env = prepared.env
+    reporter = _Progress(env, progress) if progress else None
+    result = induce(env, prepared.config, proposer=prepared.proposer, on_step=reporter)
+    summary = result.summary()
+    if prepared.out is not None:
+        write_outputs(prepared.out, result, summary)
     if progress is not None:
         _final(progress, result, summary)
     return summary

@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from app.belief import Belief, literal_key
+from app.belief import Belief, literal_key, to_domain
 from app.envs.base import Environment
 from app.induction.evidence import Snapshot, Transition
 from app.induction.lifting import Literal
@@ -34,11 +34,10 @@ from app.induction.modules import (
     TrajectorySampler,
 )
 from app.induction.state import LoopConfig, LoopState, Phase, Status
-from app.induction.symbolic.sampler import domain_with
 from app.induction.symbolic.semantics import SemanticsProposal
 from app.pddl.grounding import universe
-from app.pddl.model import Atom, Domain, GroundAction, Problem
-from app.pddl.simulator import Simulator
+from app.pddl.model import TRUE, Atom, Domain, Formula, GroundAction, Problem
+from app.pddl.simulator import Simulator, SimulatorError
 from app.pddl.writer import write_action
 from app.planner import plan
 
@@ -57,7 +56,7 @@ class World:
     checker: ProblemChecker
     error_predictor: ErrorPredictor
     semantics: SemanticsGenerator
-    cache: dict[int, SemanticsProposal] = field(default_factory=dict)
+    cache: dict[tuple[int, object], SemanticsProposal] = field(default_factory=dict)
 
 
 Record = dict[str, Any]
@@ -124,10 +123,11 @@ def _objects(world: World, problem: Problem) -> dict[str, tuple[str, ...]]:
 
 
 def proposal_of(state: LoopState, world: World) -> SemanticsProposal:
-    """The semantics proposed from every transition so far (computed once per new evidence:
-    transitions only grow within a run, so their count identifies them)."""
+    """The semantics proposed from every transition so far and the predicted error, computed
+    once for each: within a run transitions only grow, so their count identifies them (a
+    World serves one run)."""
     assert state.problem is not None
-    key = len(state.transitions)
+    key = (len(state.transitions), state.error)
     if key not in world.cache:
         world.cache[key] = world.semantics.propose(
             world.skeleton, state.transitions, _objects(world, state.problem), state.error
@@ -142,20 +142,21 @@ def planning_problem(state: LoopState) -> Problem:
 
 def believed_domain(state: LoopState, world: World) -> Domain:
     assert state.belief is not None
-    return domain_with(world.skeleton, state.belief.most_likely())
+    return to_domain(world.skeleton, state.belief.most_likely())
 
 
-def _predict(
+def _apply_effects(
     domain: Domain, problem: Problem, state: frozenset[Atom], action: GroundAction
 ) -> frozenset[Atom]:
-    """The believed next state, or the same state when the belief says it fails."""
-    simulator = Simulator(domain, replace(problem, init=state))
+    """The state after an action seen to succeed: its believed effects, applied whatever
+    the believed preconditions say (they are wrong if they disagree with the success)."""
+    skeleton_action = domain.action(action.name)
+    unconditional = replace(domain, actions=(replace(skeleton_action, precondition=TRUE),))
+    simulator = Simulator(unconditional, replace(problem, init=state))
     try:
-        if simulator.is_applicable(state, action):
-            return simulator.apply(state, action)
-    except Exception:  # a malformed action under the belief: predict no change
-        pass
-    return state
+        return simulator.apply(state, action)
+    except SimulatorError:  # a malformed action: nothing to predict
+        return state
 
 
 # --------------------------------------------------------------------------- steps
@@ -163,7 +164,10 @@ def _predict(
 
 def _init(state: LoopState, world: World) -> tuple[LoopState, Record]:
     observation = world.env.reset(_reset_seed(state.config, 0))
-    oracle = world.env.oracle_goal().goal
+    try:
+        oracle: Formula | None = world.env.oracle_goal().goal
+    except NotImplementedError:
+        oracle = None
     goal = world.goal_generator.generate(world.env.task_text, world.skeleton, oracle)
     problem = world.problem_init.initial_problem(world.skeleton, observation, goal)
     snap = Snapshot.of(observation)
@@ -222,13 +226,16 @@ def _reset(state: LoopState, world: World) -> LoopState:
     observation = world.env.reset(_reset_seed(state.config, nr))
     snap = Snapshot.of(observation)
     assert state.problem is not None
+    # What this reset shows of the initial state corrects the problem file.
+    problem = replace(state.problem, init=snap.true_atoms | (state.problem.init & snap.hidden))
     return state.evolve(
         phase=Phase.SAMPLE,
         nr=nr,
         since_reset=(),
         initial=snap,
         current=snap,
-        estimate=state.problem.init,
+        problem=problem,
+        estimate=problem.init,
         stuck=state.stuck + 1,
         trajectory=None,
     )
@@ -251,7 +258,7 @@ def _execute(state: LoopState, world: World) -> tuple[LoopState, Record]:
         transition = Transition(action, current, after)
         transitions.append(transition)
         since_reset.append(action)
-        estimate = _next_estimate(state.config, likely, problem, estimate, action, after)
+        estimate = _next_estimate(state.config, likely, problem, estimate, transition, after)
         current = after
         if result.done:
             done = True
@@ -277,7 +284,9 @@ def _execute(state: LoopState, world: World) -> tuple[LoopState, Record]:
     }
     if done:
         # One last belief update, so the domain returned holds what this run observed.
-        return new.evolve(phase=Phase.UPDATE, status=Status.SUCCEEDED), record
+        return new.evolve(
+            phase=Phase.UPDATE, status=Status.SUCCEEDED, message="goal reached"
+        ), record
     if (
         nes >= state.config.max_steps
         and failure is None
@@ -294,13 +303,16 @@ def _next_estimate(
     likely: Domain,
     problem: Problem,
     estimate: frozenset[Atom],
-    action: GroundAction,
+    transition: Transition,
     seen: Snapshot,
 ) -> frozenset[Atom]:
-    """Seen atoms as seen; hidden ones as the belief predicts (or false, without the check)."""
+    """Seen atoms as seen; hidden ones as before a failure (nothing changed), as the believed
+    effects make them after a success, or false without the problem check (ablation)."""
     if not seen.hidden or not config.problem_check:
         return seen.true_atoms
-    predicted = _predict(likely, problem, estimate, action)
+    if not transition.succeeded:
+        return seen.true_atoms | (estimate & seen.hidden)
+    predicted = _apply_effects(likely, problem, estimate, transition.action)
     return seen.true_atoms | (predicted & seen.hidden)
 
 
@@ -308,16 +320,15 @@ def _check(state: LoopState, world: World) -> tuple[LoopState, Record]:
     if not state.config.problem_check:
         return state.evolve(phase=Phase.PREDICT), {"skipped": "ablation"}
     assert state.problem is not None and state.initial is not None and state.current is not None
-    likely = believed_domain(state, world)
-    predicted = frozenset(state.problem.init)
-    for action in state.since_reset:
-        predicted = _predict(likely, state.problem, predicted, action)
-    since = state.transitions[len(state.transitions) - len(state.since_reset) :]
-    check = world.checker.check(state.problem, state.initial, since, predicted, state.current)
+    check = world.checker.check(
+        state.problem, state.initial, state.transitions_since_reset, state.current
+    )
     if check.corrected is None:
         return state.evolve(phase=Phase.PREDICT), {"problem_ok": True}
     record = {"problem_ok": False, "differences": list(check.differences)}
-    return state.evolve(phase=Phase.SAMPLE, problem=check.corrected), record
+    corrected = check.corrected
+    estimate = state.current.true_atoms | (corrected.init & state.current.hidden)
+    return state.evolve(phase=Phase.SAMPLE, problem=corrected, estimate=estimate), record
 
 
 def _predict_error(state: LoopState, world: World) -> tuple[LoopState, Record]:
@@ -343,7 +354,7 @@ def _update(state: LoopState, world: World) -> tuple[LoopState, Record]:
                 belief = belief.with_evidence(name, keys)
                 ruled += len(keys)
     next_phase = Phase.SAMPLE if state.validating else Phase.VALIDATE
-    if state.status is Status.SUCCEEDED:
+    if state.status is not Status.RUNNING:
         next_phase = Phase.DONE
     record = {
         "learned_actions": sorted(proposal.actions),
@@ -352,7 +363,7 @@ def _update(state: LoopState, world: World) -> tuple[LoopState, Record]:
     }
     new = state.evolve(phase=next_phase, belief=belief)
     if next_phase is Phase.DONE:
-        new = _finish(new, Status.SUCCEEDED, "goal reached")
+        new = _finish(new, state.status, state.message)
     return new, record
 
 
@@ -361,10 +372,14 @@ def literal_key_of(literal: Literal) -> tuple[str, ...]:
 
 
 def model_key(state: LoopState) -> str:
-    """Identifies the most likely domain: a model the planner failed with is not retried
-    (from another state of the same run) until the belief changes it."""
+    """Identifies the planning task (most likely domain and believed state): the planner is
+    not asked again what it just failed on. With uncertain nodes a new sample may differ,
+    so the key is then unique and the planner always runs."""
     assert state.belief is not None
+    if state.belief.uncertain_nodes(0.0, 1.0):
+        return f"uncertain/{state.iteration}/{len(state.transitions)}"
     text = "\n".join(write_action(a) for _, a in sorted(state.belief.most_likely().items()))
+    text += "\n" + " ".join(sorted(map(str, state.estimate)))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -372,9 +387,9 @@ def _validate(state: LoopState, world: World) -> tuple[LoopState, Record]:
     assert state.belief is not None
     key = model_key(state)
     if key == state.failed_model:
-        return state.evolve(phase=Phase.SAMPLE), {"planner": "skipped: model unchanged"}
+        return state.evolve(phase=Phase.SAMPLE), {"planner": "skipped: same task as last failure"}
     rng = _rng(state, 2)
-    domain = domain_with(world.skeleton, state.belief.sample(rng))
+    domain = to_domain(world.skeleton, state.belief.sample(rng))
     result = plan(
         domain, planning_problem(state), timeout_s=state.config.planner_timeout_s, partial=False
     )

@@ -7,7 +7,7 @@ backends implement the same protocols.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol
 
 from app.belief import Belief
@@ -26,7 +26,7 @@ class Goal:
 @dataclass(frozen=True)
 class Trajectory:
     actions: tuple[GroundAction, ...]
-    source: str  # "planner", "partial-plan", "explore"
+    source: str  # "planner", "partial-plan", "explore", "validation"
     note: str = ""
 
 
@@ -58,7 +58,6 @@ class SamplingContext:
     planner_timeout_s: float
     horizon: int = 5
     plan_first: bool = True  # False when the planner just failed on this belief and state
-    extra: Mapping[str, object] = field(default_factory=dict)
 
 
 class ProblemInitializer(Protocol):
@@ -80,8 +79,7 @@ class ProblemChecker(Protocol):
         self,
         problem: Problem,
         initial: Snapshot,
-        transitions: Sequence[Transition],
-        predicted: frozenset[Atom],
+        since_reset: Sequence[Transition],
         observed: Snapshot,
     ) -> ProblemCheck: ...
 

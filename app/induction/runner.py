@@ -12,8 +12,9 @@ from typing import Any
 
 from app.envs.base import Environment
 from app.induction.backends import build_world
-from app.induction.loop import Record, World, believed_domain, run, start
+from app.induction.loop import Record, World, believed_domain, proposal_of, run, start
 from app.induction.state import LoopConfig, LoopState, Status
+from app.induction.symbolic.semantics import never_seen_false
 from app.metrics import F1Report, f1_score
 from app.pddl.model import Domain, GroundAction, Problem
 from app.pddl.writer import write_domain, write_problem
@@ -26,6 +27,7 @@ class InductionResult:
     problem: Problem  # the inferred problem file
     plan: tuple[GroundAction, ...]  # the actions that took the initial state to the goal
     f1: F1Report | None  # against the ground truth, where the environment has one
+    never_seen_false: dict[str, list[str]]  # preconditions no observation could rule out
 
     @property
     def goal_reached(self) -> bool:
@@ -49,6 +51,7 @@ class InductionResult:
             "llm_calls": 0,
             "message": s.message,
             "goal_source": s.goal.source if s.goal else None,
+            "never_seen_false": self.never_seen_false,
         }
 
 
@@ -74,16 +77,16 @@ def summarise(state: LoopState, world: World, env: Environment) -> InductionResu
         problem=state.problem,
         plan=successful_since_reset(state),
         f1=evaluate(env, domain),
+        never_seen_false=never_seen_false(
+            world.skeleton, proposal_of(state, world), state.transitions
+        ),
     )
 
 
 def successful_since_reset(state: LoopState) -> tuple[GroundAction, ...]:
     """The executed actions since the last reset that changed the state: a plan from the
     initial state (a failed action changed nothing, so leaving it out changes nothing)."""
-    if not state.since_reset:
-        return ()
-    tail = state.transitions[-len(state.since_reset) :]
-    return tuple(t.action for t in tail if t.succeeded)
+    return tuple(t.action for t in state.transitions_since_reset if t.succeeded)
 
 
 def evaluate(env: Environment, learned: Domain) -> F1Report | None:

@@ -90,6 +90,10 @@ class LoopState:
     def finished(self) -> bool:
         return self.phase is Phase.DONE
 
+    @property
+    def transitions_since_reset(self) -> tuple[Transition, ...]:
+        return self.transitions[len(self.transitions) - len(self.since_reset) :]
+
     # ------------------------------------------------------------------ JSON
 
     def to_json(self) -> dict[str, Any]:

@@ -1,10 +1,9 @@
 """Problem init from observations, and the problem-file checker (DESIGN.md section 3).
 
 The symbolic perception takes the objects and the atoms seen true; an atom the environment
-hid is assumed false until it is seen. The checker compares what the problem file (and the
-believed effects since the reset) predicted with what is now seen: an atom that no action
-since the reset is believed to have touched, but whose value is now seen to differ from the
-problem file's, means the problem file was wrong, and it is corrected.
+hid is assumed false until it is seen. Each reset's observation corrects the problem file
+(the loop merges what it shows); the checker corrects it between resets while the state is
+provably still the initial one.
 """
 
 from __future__ import annotations
@@ -15,7 +14,7 @@ from dataclasses import replace
 from app.envs.base import Observation
 from app.induction.evidence import Snapshot, Transition
 from app.induction.modules import Goal, ProblemCheck
-from app.pddl.model import Atom, Domain, Problem
+from app.pddl.model import Domain, Problem
 
 
 class SymbolicProblemInit:
@@ -35,23 +34,19 @@ class SymbolicProblemChecker:
         self,
         problem: Problem,
         initial: Snapshot,
-        transitions: Sequence[Transition],
-        predicted: frozenset[Atom],
+        since_reset: Sequence[Transition],
         observed: Snapshot,
     ) -> ProblemCheck:
-        """``predicted``: the problem's init advanced by the believed effects of the actions
-        executed since the reset; ``observed``: what is seen now."""
-        wrong = [
-            atom
-            for atom in (predicted ^ observed.true_atoms) - observed.hidden
-            # hidden when the file was made, and no believed effect changed it since
-            if atom in initial.hidden and (atom in predicted) == (atom in problem.init)
-        ]
+        """While nothing has changed since the reset (every action failed), the state is
+        still the initial one: an atom now seen with another value than the problem file
+        gives it (it was hidden when the file was made) is a file error, corrected here.
+        After a change, a difference may be an action's doing: the semantics answer it."""
+        if any(t.succeeded for t in since_reset):
+            return ProblemCheck(None)
+        wrong = [atom for atom in (frozenset(problem.init) ^ observed.true_atoms) - observed.hidden]
         if not wrong:
             return ProblemCheck(None)
-        init = set(problem.init)
-        for atom in wrong:
-            (init.add if atom in observed.true_atoms else init.discard)(atom)
+        init = (set(problem.init) - set(wrong)) | (set(wrong) & observed.true_atoms)
         diffs = tuple(
             f"{a} is {'true' if a in observed.true_atoms else 'false'}, not as in the problem file"
             for a in sorted(wrong, key=str)

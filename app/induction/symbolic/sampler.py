@@ -15,25 +15,21 @@ from __future__ import annotations
 
 import random
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 from operator import itemgetter
 
+from app.belief import to_domain
 from app.induction.evidence import Transition
 from app.induction.lifting import Literal, binding, candidate_literals, literal_value
 from app.induction.modules import SamplingContext, Trajectory
-from app.induction.symbolic.semantics import ActionHypothesis
+from app.induction.symbolic.semantics import ActionHypothesis, Capabilities
 from app.pddl.grounding import Grounder, ObjectTable
 from app.pddl.model import Action, Atom, Domain, GroundAction, Problem, TypedName
 from app.pddl.simulator import Simulator
-from app.planner import PlannerStatus, plan
+from app.planner import plan
 
 MAX_GROUNDINGS = 250  # per action schema and step, sampled with the seed when there are more
 RESAMPLES = 3
 BEAM_WIDTH = 12  # groundings built by beam search per action schema and step
-
-
-def domain_with(skeleton: Domain, actions: dict[str, Action]) -> Domain:
-    return replace(skeleton, actions=tuple(actions.get(a.name, a) for a in skeleton.actions))
 
 
 class SymbolicSampler:
@@ -57,16 +53,19 @@ def valid_prefix(domain: Domain, problem: Problem, steps: Sequence[GroundAction]
 
 
 def plan_with_belief(context: SamplingContext, rng: random.Random) -> Trajectory | None:
-    likely = domain_with(context.skeleton, context.belief.most_likely())
-    for attempt in range(RESAMPLES if context.prospection else 1):
-        sampled = domain_with(context.skeleton, context.belief.sample(rng))
-        result = plan(sampled, context.problem, timeout_s=context.planner_timeout_s)
+    likely = to_domain(context.skeleton, context.belief.most_likely())
+    # The partial-goal search costs a planner call per goal conjunct; it pays off once every
+    # action has been seen to work, not while the model still lacks whole actions.
+    hypotheses = context.proposal.hypotheses if context.proposal else {}
+    partial = bool(hypotheses) and all(h.known for h in hypotheses.values())
+    for _ in range(RESAMPLES if context.prospection else 1):
+        sampled = to_domain(context.skeleton, context.belief.sample(rng))
+        result = plan(
+            sampled, context.problem, timeout_s=context.planner_timeout_s, partial=partial
+        )
         if result.plan is None or not result.plan.steps:
-            if result.status is PlannerStatus.UNSOLVABLE and attempt == 0:
-                # A resample rarely helps a proof of unsolvability; the same domain would.
-                sampled_again = domain_with(context.skeleton, context.belief.sample(rng))
-                if sampled_again == sampled:
-                    return None
+            if not context.belief.uncertain_nodes(0.0, 1.0):
+                return None  # every sample is this domain: resampling cannot help
             continue
         steps = result.plan.steps
         if context.prospection:
@@ -83,7 +82,7 @@ def plan_with_belief(context: SamplingContext, rng: random.Random) -> Trajectory
 
 def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     hypotheses = context.proposal.hypotheses if context.proposal else {}
-    likely = domain_with(context.skeleton, context.belief.most_likely())
+    likely = to_domain(context.skeleton, context.belief.most_likely())
     failed_here = _failed_pairs(context.transitions)
     groundings = _groundings(_well_typed(context.skeleton, context.problem), rng)
     state = frozenset(context.problem.init)
@@ -102,17 +101,20 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     return Trajectory(tuple(chosen), "explore", note)
 
 
-_WELL_TYPED: dict[tuple[int, tuple[TypedName, ...]], list[GroundAction]] = {}
+_WELL_TYPED: dict[tuple[Domain, tuple[TypedName, ...]], list[GroundAction]] = {}
 
 
 def _well_typed(skeleton: Domain, problem: Problem) -> list[GroundAction]:
-    """Every well-typed ground action; the objects stay the same over a run, so cached."""
-    key = (id(skeleton), problem.objects)
-    if key not in _WELL_TYPED:
+    """Every well-typed ground action; the objects stay the same over a run, so cached
+    (keyed by value: skeleton and objects are frozen and hashable)."""
+    key = (skeleton, problem.objects)
+    found = _WELL_TYPED.get(key)
+    if found is None:
         if len(_WELL_TYPED) > 8:
             _WELL_TYPED.clear()
-        _WELL_TYPED[key] = Grounder(skeleton, problem).well_typed()
-    return _WELL_TYPED[key]
+        found = Grounder(skeleton, problem).well_typed()
+        _WELL_TYPED[key] = found
+    return found
 
 
 def _groundings(
@@ -196,8 +198,12 @@ class _Schema:
         self.hypothesis = hypothesis
         self.recent = recent
         candidates = candidate_literals(domain, action, negative=False, equality=False)
+        caps = Capabilities.of(domain)
+        allowed = candidate_literals(domain, action, negative=caps.negative, equality=caps.equality)
         own = [f for f in failures if f.action.name == action.name]
-        clauses = _failure_clauses(action, candidates, own)
+        # A failure's clause holds every literal it lacked, negative ones included where the
+        # requirements allow them; else an action blocked only by a (not p) would be pruned.
+        clauses = _failure_clauses(action, allowed, own)
         self.clauses = [_compile(action, clause) for clause in _minimal(clauses)]
         self.known = hypothesis is not None and hypothesis.known
         literals = list(hypothesis.kept) if hypothesis is not None and self.known else candidates
@@ -208,8 +214,14 @@ class _Schema:
         ]
         suspicion = _suspicion(clauses)
         self.weights = [_weight(lit) + _name_prior(lit) for lit in literals]
+        # A parameter named like a unary predicate that is false of its object is most
+        # likely the wrong kind of object: that costs more than any relation gains.
+        # A literal false at every failure so far is the prime suspect for what they lacked.
+        always = _always_false(clauses)
         self.penalties = [
-            _weight(lit) * (PRIOR + 0.5 * suspicion.get(lit, 0.0)) for lit in literals
+            _weight(lit) * (PRIOR + 0.5 * suspicion.get(lit, 0.0) + 2.0 * (lit in always))
+            + 3 * _name_prior(lit)
+            for lit in literals
         ]
         confirmed = set(hypothesis.confirmed) if hypothesis is not None else set()
         self.confirmed = [lit in confirmed for lit in literals]
@@ -313,6 +325,16 @@ def _weight(literal: Literal) -> float:
     return 1.0 + len({a for a in literal.atom.args if a.startswith("?")})
 
 
+def _always_false(clauses: list[list[Literal]]) -> set[Literal]:
+    """The literals false at every failure (once there are two failures or more)."""
+    if len(clauses) < 2:
+        return set()
+    common = set(clauses[0])
+    for clause in clauses[1:]:
+        common &= set(clause)
+    return common
+
+
 def _suspicion(clauses: list[list[Literal]]) -> dict[Literal, float]:
     """How likely each literal is the missing precondition of some failure, in [0, 1):
     each failure blames its false literals equally (one of them was needed)."""
@@ -388,7 +410,8 @@ def _minimal(clauses: list[list[Literal]], keep: int = 24) -> list[list[Literal]
     """The clauses no smaller clause is contained in, smallest first: when every literal of
     a clause is false, so is every literal of each clause inside it, so those decide."""
     out: list[frozenset[Literal]] = []
-    for clause in sorted({frozenset(c) for c in clauses}, key=len):
+    ordered = sorted({frozenset(c) for c in clauses}, key=lambda c: (len(c), sorted(map(str, c))))
+    for clause in ordered:
         if not any(kept <= clause for kept in out):
             out.append(clause)
     return [sorted(c, key=str) for c in out[:keep]]

@@ -87,7 +87,6 @@ class ActionHypothesis:
     ruled_out: tuple[Literal, ...] = ()  # seen false before a success
     confirmed: tuple[Literal, ...] = ()  # the only kept literal false at some failure
     unexplained_failures: int = 0
-    never_seen_false: tuple[Literal, ...] = ()  # kept, and no observation could test them
     notes: tuple[str, ...] = ()
 
     @property
@@ -191,7 +190,6 @@ def learn_action(
         ruled_out=tuple(ruled_out),
         confirmed=tuple(confirmed),
         unexplained_failures=unexplained,
-        never_seen_false=tuple(_never_seen_false(action, kept, transitions)),
         notes=tuple(notes),
     )
 
@@ -258,19 +256,34 @@ def _disjunction(
     return None
 
 
-def _never_seen_false(
-    action: Action, kept: list[Literal], transitions: Sequence[Transition]
-) -> list[Literal]:
-    """Kept literals that no observed state, under any executed binding, made false."""
-    bindings = [binding(action, t.action) for t in transitions]
-    states = [s for t in transitions for s in (t.before, t.after)]
-    return [
-        lit
-        for lit in kept
-        if not any(
-            literal_value(lit, b, s.true_atoms, s.hidden) is False for b in bindings for s in states
-        )
-    ]
+def never_seen_false(
+    skeleton: Domain, proposal: SemanticsProposal, transitions: Sequence[Transition]
+) -> dict[str, list[str]]:
+    """Per action, the proposed precondition literals that no state seen around its own
+    executions made false under any of its executed bindings: facts that held throughout
+    what was observed, which no observation so far could rule out (reported, not hidden)."""
+    out: dict[str, list[str]] = {}
+    for name, hypothesis in proposal.hypotheses.items():
+        if not hypothesis.known:
+            continue
+        action = skeleton.action(name)
+        own = [t for t in transitions if t.action.name == name]
+        bindings = {tuple(sorted(binding(action, t.action).items())) for t in own}
+        states = [s for t in own for s in (t.before, t.after)]
+        proposed = set(hypothesis.precondition)
+        untested = [
+            str(lit)
+            for lit in hypothesis.kept
+            if lit.formula() in proposed
+            and not any(
+                literal_value(lit, dict(b), s.true_atoms, s.hidden) is False
+                for b in bindings
+                for s in states
+            )
+        ]
+        if untested:
+            out[name] = untested
+    return out
 
 
 # --------------------------------------------------------------------------- effects
@@ -347,8 +360,9 @@ def _effects_for(
 ) -> list[Effect]:
     out: list[Effect] = []
     for positive, negative, make in (
-        (cases.became_true, cases.stayed_false, Add),
-        (cases.became_false, cases.stayed_true, Delete),
+        # An atom that went the other way in some success is no unconditional effect either.
+        (cases.became_true, cases.stayed_false + cases.became_false, Add),
+        (cases.became_false, cases.stayed_true + cases.became_true, Delete),
     ):
         if not positive:
             continue
@@ -441,7 +455,7 @@ def _quantified_atoms(
         inverse: dict[str, str] = {}
         for var, obj in b.items():
             inverse.setdefault(obj, var)
-        for g in t.before.true_atoms ^ t.after.true_atoms:
+        for g in sorted(t.before.true_atoms ^ t.after.true_atoms, key=str):
             extra = [a for a in g.args if a not in inverse and a not in constants]
             if len(set(extra)) != 1:
                 continue
