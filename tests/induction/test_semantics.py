@@ -1,0 +1,134 @@
+"""The symbolic semantics generator on hand-made transitions with known answers."""
+
+from __future__ import annotations
+
+from app.induction.evidence import Snapshot, Transition
+from app.induction.symbolic.semantics import Capabilities, propose_semantics
+from app.pddl.model import (
+    Add,
+    And,
+    AndEffect,
+    Atom,
+    Delete,
+    ForallEffect,
+    Not,
+    Or,
+    TypedName,
+    When,
+)
+from app.pddl.parser import parse_domain
+
+DOMAIN = parse_domain(
+    """
+    (define (domain toy)
+      (:requirements :typing :negative-preconditions :conditional-effects
+                     :disjunctive-preconditions)
+      (:types thing)
+      (:predicates (p ?x - thing) (q ?x - thing) (r ?x - thing) (s ?x - thing) (in ?x - thing))
+      (:action a :parameters (?x - thing)))
+    """
+)
+OBJECTS = {"thing": ("t1", "t2", "t3"), "object": ("t1", "t2", "t3")}
+
+
+def atoms(*texts: str) -> frozenset[Atom]:
+    out = []
+    for text in texts:
+        name, arg = text.split()
+        out.append(Atom(name, (arg,)))
+    return frozenset(out)
+
+
+def step(arg: str, before: frozenset[Atom], after: frozenset[Atom]) -> Transition:
+    from app.pddl.model import GroundAction
+
+    return Transition(GroundAction("a", (arg,)), Snapshot(before), Snapshot(after))
+
+
+def learned(transitions: list[Transition], caps: Capabilities | None = None):  # type: ignore[no-untyped-def]
+    proposal = propose_semantics(DOMAIN, transitions, OBJECTS, capabilities=caps)
+    return proposal.actions["a"], proposal.hypotheses["a"]
+
+
+def test_preconditions_are_what_held_before_every_success_and_effects_the_deltas() -> None:
+    action, hypothesis = learned(
+        [
+            step("t1", atoms("q t1", "r t1", "q t2"), atoms("q t1", "r t1", "s t1", "q t2")),
+            step("t2", atoms("q t2", "p t1"), atoms("q t2", "s t2", "p t1")),
+        ]
+    )
+    # (q ?x) held both times; (r ?x) was false before the second success: ruled out.
+    assert action.precondition == And((Atom("q", ("?x",)),))
+    assert action.effect == AndEffect((Add(Atom("s", ("?x",))),))
+    assert hypothesis.successes == 2 and any(
+        lit.atom.predicate == "r" for lit in hypothesis.ruled_out
+    )
+
+
+def test_negative_precondition_proposed_when_a_failure_blames_it() -> None:
+    transitions = [
+        step("t1", atoms("q t1"), atoms("q t1", "s t1")),
+        step("t2", atoms("q t2"), atoms("q t2", "s t2")),
+        step("t3", atoms("q t3", "p t3"), atoms("q t3", "p t3")),  # fails: (p t3) held
+    ]
+    action, hypothesis = learned(transitions)
+    assert Not(Atom("p", ("?x",))) in action.precondition.parts  # type: ignore[union-attr]
+    # (not (r ?x)) also held before every success, but no failure blames it: not proposed.
+    assert Not(Atom("r", ("?x",))) not in action.precondition.parts  # type: ignore[union-attr]
+    assert hypothesis.confirmed and str(hypothesis.confirmed[0]) == "(not (p ?x))"
+
+
+def test_without_the_requirement_no_negative_literal_is_proposed() -> None:
+    transitions = [
+        step("t1", atoms("q t1"), atoms("q t1", "s t1")),
+        step("t3", atoms("q t3", "p t3"), atoms("q t3", "p t3")),
+    ]
+    action, _ = learned(transitions, Capabilities())
+    assert all(not isinstance(part, Not) for part in action.precondition.parts)  # type: ignore[union-attr]
+
+
+def test_conditional_effect_from_differing_deltas() -> None:
+    transitions = [
+        step("t1", atoms("q t1", "r t1"), atoms("r t1", "s t1")),  # r held: s added
+        step("t2", atoms("q t2"), atoms()),  # r did not: s stayed false
+    ]
+    action, _ = learned(transitions)
+    effect = action.effect
+    assert isinstance(effect, AndEffect)
+    assert Delete(Atom("q", ("?x",))) in effect.parts
+    assert When(Atom("r", ("?x",)), Add(Atom("s", ("?x",)))) in effect.parts
+
+
+def test_disjunctive_precondition_where_the_data_shows_one() -> None:
+    transitions = [
+        step("t1", atoms("p t1", "r t1"), atoms("p t1", "r t1", "s t1")),
+        step("t2", atoms("q t2", "r t2"), atoms("q t2", "r t2", "s t2")),
+        step("t3", atoms("r t3"), atoms("r t3")),  # neither p nor q: fails
+    ]
+    action, hypothesis = learned(transitions)
+    parts = action.precondition.parts  # type: ignore[union-attr]
+    assert Atom("r", ("?x",)) in parts
+    assert Or((Atom("p", ("?x",)), Atom("q", ("?x",)))) in parts
+    assert hypothesis.unexplained_failures == 0
+
+
+def test_universal_conditional_effect_on_objects_that_are_no_parameter() -> None:
+    # Moving t1 carries what is in it (t2), not what is not (t3): forall ?q0 when (in ?q0).
+    before = atoms("p t1", "in t2", "q t2", "q t3")
+    after = atoms("r t1", "in t2", "r t2", "q t3")
+    action, _ = learned([step("t1", before, after)])
+    effect = action.effect
+    assert isinstance(effect, AndEffect)
+    quantified = [e for e in effect.parts if isinstance(e, ForallEffect)]
+    q = TypedName("?q0", ("thing",))
+    assert ForallEffect((q,), When(Atom("in", ("?q0",)), Add(Atom("r", ("?q0",))))) in quantified
+    assert any(
+        isinstance(e.effect, When) and e.effect.effect == Delete(Atom("q", ("?q0",)))
+        for e in quantified
+    )
+
+
+def test_an_action_never_seen_to_succeed_gets_no_semantics() -> None:
+    proposal = propose_semantics(DOMAIN, [step("t1", atoms("q t1"), atoms("q t1"))], OBJECTS)
+    assert "a" not in proposal.actions
+    assert proposal.hypotheses["a"].failures == 1
