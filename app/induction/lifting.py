@@ -9,9 +9,10 @@ true, false, or unknown when the environment hid that atom.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from itertools import permutations, product
+from typing import TYPE_CHECKING
 
 from app.pddl.model import (
     Action,
@@ -26,6 +27,9 @@ from app.pddl.model import (
     TypeHierarchy,
     is_variable,
 )
+
+if TYPE_CHECKING:
+    from app.induction.evidence import Transition
 
 
 @dataclass(frozen=True)
@@ -131,3 +135,14 @@ def literal_value(
     if ground in hidden:
         return None
     return (ground in true_atoms) == literal.positive
+
+
+def false_before(
+    action: Action, literals: Iterable[Literal], transition: Transition
+) -> list[Literal]:
+    """The literals seen false just before ``transition``, under its binding."""
+    b = binding(action, transition.action)
+    before = transition.before
+    return [
+        lit for lit in literals if literal_value(lit, b, before.true_atoms, before.hidden) is False
+    ]

@@ -9,9 +9,9 @@
 from __future__ import annotations
 
 from app.induction.evidence import Transition
-from app.induction.lifting import binding, candidate_literals, literal_value
+from app.induction.lifting import candidate_literals, false_before
 from app.induction.modules import PredictedError
-from app.induction.symbolic.semantics import SemanticsProposal
+from app.induction.symbolic.semantics import Capabilities, SemanticsProposal
 from app.pddl.grounding import conjuncts
 from app.pddl.model import Atom, Domain, Not, Problem
 
@@ -32,15 +32,9 @@ class SymbolicErrorPredictor:
         if failure is None:
             return _unmet_goal(problem, state)
         action = self.skeleton.action(failure.action.name)
-        b = binding(action, failure.action)
-        snap = failure.before
         hypothesis = proposal.hypotheses.get(action.name) if proposal else None
         if hypothesis is not None and hypothesis.known:
-            false = [
-                lit
-                for lit in hypothesis.kept
-                if literal_value(lit, b, snap.true_atoms, snap.hidden) is False
-            ]
+            false = false_before(action, hypothesis.kept, failure)
             if false:
                 return PredictedError(
                     "precondition",
@@ -48,11 +42,11 @@ class SymbolicErrorPredictor:
                     tuple(str(lit) for lit in false[:MAX_LISTED]),
                     f"{failure.action} failed: believed preconditions did not hold",
                 )
-        candidates = [
-            lit
-            for lit in candidate_literals(self.skeleton, action, negative=False, equality=False)
-            if literal_value(lit, b, snap.true_atoms, snap.hidden) is False
-        ]
+        caps = Capabilities.of(self.skeleton)
+        everything = candidate_literals(
+            self.skeleton, action, negative=caps.negative, equality=caps.equality
+        )
+        candidates = false_before(action, everything, failure)
         return PredictedError(
             "unexplained",
             failure.action,

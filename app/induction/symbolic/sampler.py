@@ -19,7 +19,7 @@ from operator import itemgetter
 
 from app.belief import to_domain
 from app.induction.evidence import Transition
-from app.induction.lifting import Literal, binding, candidate_literals, literal_value
+from app.induction.lifting import Literal, candidate_literals, false_before
 from app.induction.modules import SamplingContext, Trajectory
 from app.induction.symbolic.semantics import ActionHypothesis, Capabilities
 from app.pddl.grounding import Grounder, ObjectTable
@@ -421,14 +421,4 @@ def _failure_clauses(
     action: Action, literals: list[Literal], failures: list[Transition]
 ) -> list[list[Literal]]:
     """For each failure of the action, the candidate literals false then (one was needed)."""
-    clauses = []
-    for f in failures:
-        fb = binding(action, f.action)
-        clause = [
-            lit
-            for lit in literals
-            if literal_value(lit, fb, f.before.true_atoms, f.before.hidden) is False
-        ]
-        if clause:
-            clauses.append(clause)
-    return clauses
+    return [clause for f in failures if (clause := false_before(action, literals, f))]

@@ -29,6 +29,7 @@ from app.induction.lifting import (
     action_terms,
     binding,
     candidate_literals,
+    false_before,
     ground_atom,
     lifted_atoms,
     literal_value,
@@ -169,7 +170,7 @@ def learn_action(
     confirmed: list[Literal] = []
     unexplained = 0
     for failure in failures:
-        false_kept = _false_literals(action, kept, failure)
+        false_kept = false_before(action, kept, failure)
         if len(false_kept) == 1 and false_kept[0] not in confirmed:
             confirmed.append(false_kept[0])
         if false_kept:
@@ -226,20 +227,11 @@ def _blamed(action: Action, literal: Literal, failures: list[Transition]) -> boo
     )
 
 
-def _false_literals(action: Action, literals: list[Literal], t: Transition) -> list[Literal]:
-    b = binding(action, t.action)
-    return [
-        lit
-        for lit in literals
-        if literal_value(lit, b, t.before.true_atoms, t.before.hidden) is False
-    ]
-
-
 def _disjunction(
     action: Action, ruled_out: list[Literal], successes: list[Transition], failure: Transition
 ) -> Formula | None:
     """Two ruled-out literals, false at the failure, one of which held at every success."""
-    options = _false_literals(action, ruled_out, failure)
+    options = false_before(action, ruled_out, failure)
     for i, first in enumerate(options):
         for second in options[i + 1 :]:
             if all(
