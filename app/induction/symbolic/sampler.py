@@ -21,7 +21,7 @@ from app.belief import to_domain
 from app.induction.evidence import Transition
 from app.induction.lifting import Literal, candidate_literals, false_before
 from app.induction.modules import SamplingContext, Trajectory
-from app.induction.symbolic.semantics import ActionHypothesis, Capabilities
+from app.induction.symbolic.semantics import ActionHypothesis
 from app.pddl.grounding import Grounder, ObjectTable
 from app.pddl.model import Action, Atom, Domain, GroundAction, Problem, TypedName
 from app.pddl.simulator import Simulator
@@ -198,12 +198,11 @@ class _Schema:
         self.hypothesis = hypothesis
         self.recent = recent
         candidates = candidate_literals(domain, action, negative=False, equality=False)
-        caps = Capabilities.of(domain)
-        allowed = candidate_literals(domain, action, negative=caps.negative, equality=caps.equality)
         own = [f for f in failures if f.action.name == action.name]
-        # A failure's clause holds every literal it lacked, negative ones included where the
-        # requirements allow them; else an action blocked only by a (not p) would be pruned.
-        clauses = _failure_clauses(action, allowed, own)
+        # Positive literals only: an action that changed nothing may have succeeded with no
+        # effect to show (a lift stopping where nobody waits), and "it needed (not p)" read
+        # from such a no-op would prune the very groundings that work.
+        clauses = _failure_clauses(action, candidates, own)
         self.clauses = [_compile(action, clause) for clause in _minimal(clauses)]
         self.known = hypothesis is not None and hypothesis.known
         literals = list(hypothesis.kept) if hypothesis is not None and self.known else candidates
