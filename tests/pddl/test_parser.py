@@ -171,8 +171,11 @@ def test_totalcost_style_function_is_renamed() -> None:
       (:action go :parameters (?a ?b) :precondition (at ?a)
         :effect (and (at ?b) (not (at ?a)) (increase (totalCost) (distance ?a ?b)))))
     """
-    with pytest.warns(PDDLWarning, match="total-cost"):
+    with pytest.warns(PDDLWarning) as caught:
         domain = parse_domain(text)
+    messages = [str(w.message) for w in caught]
+    assert any("renamed (total-cost)" in m for m in messages)
+    assert any(":action-costs" in m and "inferred" in m for m in messages)
     assert [f.name for f in domain.functions] == ["distance", "total-cost"]
     effect = domain.action("go").effect
     assert isinstance(effect, AndEffect)
