@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from app.belief import Belief, literal_key, to_domain
-from app.envs.base import Environment
+from app.envs.base import Environment, OracleGoal
 from app.induction.evidence import Snapshot, Transition
 from app.induction.lifting import Literal
 from app.induction.modules import (
@@ -36,7 +36,7 @@ from app.induction.modules import (
 from app.induction.state import LoopConfig, LoopState, Phase, Status
 from app.induction.symbolic.semantics import SemanticsProposal
 from app.pddl.grounding import universe
-from app.pddl.model import TRUE, Atom, Domain, Formula, GroundAction, Problem
+from app.pddl.model import TRUE, Atom, Domain, GroundAction, Problem
 from app.pddl.simulator import Simulator, SimulatorError
 from app.pddl.writer import write_action
 from app.planner import plan
@@ -165,7 +165,7 @@ def _apply_effects(
 def _init(state: LoopState, world: World) -> tuple[LoopState, Record]:
     observation = world.env.reset(_reset_seed(state.config, 0))
     try:
-        oracle: Formula | None = world.env.oracle_goal().goal
+        oracle: OracleGoal | None = world.env.oracle_goal()
     except NotImplementedError:
         oracle = None
     goal = world.goal_generator.generate(world.env.task_text, world.skeleton, oracle)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from app.belief import Belief
-from app.envs.base import Observation
+from app.envs.base import Observation, OracleGoal
 from app.induction.evidence import Snapshot, Transition
 from app.induction.symbolic.semantics import SemanticsProposal
 from app.pddl.model import Atom, Domain, Formula, GroundAction, Problem
@@ -67,7 +67,7 @@ class ProblemInitializer(Protocol):
 
 
 class GoalGenerator(Protocol):
-    def generate(self, task_text: str, skeleton: Domain, oracle: Formula | None) -> Goal: ...
+    def generate(self, task_text: str, skeleton: Domain, oracle: OracleGoal | None) -> Goal: ...
 
 
 class TrajectorySampler(Protocol):

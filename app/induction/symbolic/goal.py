@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
+from app.envs.base import OracleGoal
 from app.induction.modules import Goal
-from app.pddl.model import Domain, Formula
-
-ORACLE_LABEL = "oracle goal: the environment's symbolic goal, not inferred from the task text"
+from app.pddl.model import Domain
 
 
 class OracleGoalGenerator:
-    def generate(self, task_text: str, skeleton: Domain, oracle: Formula | None) -> Goal:
+    def generate(self, task_text: str, skeleton: Domain, oracle: OracleGoal | None) -> Goal:
         if oracle is None:
             raise ValueError(
                 "the symbolic goal generator needs the environment's oracle goal; "
                 "this environment offers none (use an LLM goal generator)"
             )
-        return Goal(oracle, ORACLE_LABEL)
+        return Goal(oracle.goal, oracle.label)
