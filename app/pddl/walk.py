@@ -61,15 +61,3 @@ def effect_nodes(effect: Effect, scope: Scope = frozenset()) -> Iterator[tuple[N
             yield atom, scope
         case Increase():
             pass
-
-
-def atoms_of(node: Formula | Effect) -> Iterator[Atom]:
-    """Every atom in a formula or an effect (conditions included)."""
-    nodes = effect_nodes(node) if _is_effect(node) else formula_nodes(node)  # type: ignore[arg-type]
-    for sub, _ in nodes:
-        if isinstance(sub, Atom):
-            yield sub
-
-
-def _is_effect(node: Formula | Effect) -> bool:
-    return isinstance(node, Add | Delete | When | ForallEffect | AndEffect | Increase)
