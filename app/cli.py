@@ -222,6 +222,7 @@ def run_command(
 ) -> None:
     """Learn the domain's action semantics by acting in the environment, then reach the goal."""
     from app.induction.cli_run import RunRequest, execute_run, prepare_run
+    from app.induction.state import LoopConfig
 
     with _user_errors():
         options = _options(opt or [])
@@ -231,10 +232,7 @@ def run_command(
             options["problem_path"] = str(problem)
         if observability is not None:
             options["observability"] = observability
-        request = RunRequest(
-            env=env,
-            options=options,
-            proposer=proposer,
+        config = LoopConfig(
             seed=seed,
             max_iterations=max_iterations,
             max_steps=max_steps,
@@ -245,6 +243,7 @@ def run_command(
             problem_check=not no_problem_check,
             hard_evidence=not no_hard_evidence,
         )
+        request = RunRequest(env=env, options=options, proposer=proposer, config=config)
         prepared = prepare_run(request, out)
     # Outside the input-error guard: a failure from here on is ours, not the user's input.
     summary = execute_run(prepared, progress=None if as_json else typer.echo)

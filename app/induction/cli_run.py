@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,35 +23,7 @@ class RunRequest:
     env: str
     options: dict[str, object] = field(default_factory=dict)
     proposer: str = "symbolic"
-    seed: int = 0
-    max_iterations: int = 100
-    max_steps: int = 1000
-    max_wall_s: float = 600.0
-    planner_timeout_s: float = 30.0
-    prospection: bool = True
-    error_prediction: bool = True
-    problem_check: bool = True
-    hard_evidence: bool = True
-
-    def config(self) -> LoopConfig:
-        for name in ("max_iterations", "max_steps"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"--{name.replace('_', '-')} must be at least 1")
-        for name in ("planner_timeout_s", "max_wall_s"):
-            value = getattr(self, name)
-            if not math.isfinite(value) or value <= 0:
-                raise ValueError(f"{name} must be a positive number of seconds, got {value}")
-        return LoopConfig(
-            seed=self.seed,
-            max_iterations=self.max_iterations,
-            max_steps=self.max_steps,
-            max_wall_s=self.max_wall_s,
-            planner_timeout_s=self.planner_timeout_s,
-            prospection=self.prospection,
-            error_prediction=self.error_prediction,
-            problem_check=self.problem_check,
-            hard_evidence=self.hard_evidence,
-        )
+    config: LoopConfig = field(default_factory=LoopConfig)
 
 
 @dataclass(frozen=True)
@@ -67,7 +38,7 @@ class PreparedRun:
 
 def prepare_run(request: RunRequest, out: Path | None = None) -> PreparedRun:
     """Everything that can be wrong with the input fails here, before any step is taken."""
-    config = request.config()
+    config = request.config.checked()
     if request.proposer not in PROPOSERS:
         raise UnknownProposerError(
             f"unknown proposer {request.proposer!r}; available: {', '.join(PROPOSERS)}"

@@ -6,6 +6,7 @@ resumed in another process (the environment is rebuilt by replaying ``since_rese
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import Any
@@ -48,6 +49,17 @@ class LoopConfig:
     error_prediction: bool = True
     problem_check: bool = True
     hard_evidence: bool = True
+
+    def checked(self) -> LoopConfig:
+        """This config, if its budgets make sense; else a ValueError naming the option."""
+        for name in ("max_iterations", "max_steps"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name.replace('_', '-')} must be at least 1")
+        for name in ("planner_timeout_s", "max_wall_s"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a positive number of seconds, got {value}")
+        return self
 
     def to_json(self) -> dict[str, Any]:
         return dict(self.__dict__)
