@@ -194,34 +194,20 @@ def test_run_bad_inputs_are_clear_errors(tmp_path: Path) -> None:
     )
     run = psalmv("run", "--domain", BLOCKS / "domain.pddl", "--problem", mismatch)
     assert run.returncode == 2 and "undeclared object 'zz'" in run.stderr
-    run = psalmv(
-        "run",
-        "--domain",
-        BLOCKS / "domain.pddl",
-        "--problem",
-        BLOCKS / "p01.pddl",
-        "--observability",
-        "sideways",
-    )
-    assert run.returncode == 2 and "observability" in run.stderr
-    run = psalmv(
-        "run",
-        "--domain",
-        BLOCKS / "domain.pddl",
-        "--problem",
-        BLOCKS / "p01.pddl",
-        "--proposer",
-        "oracle",
-    )
-    assert run.returncode == 2 and "proposer" in run.stderr
-    run = psalmv(
-        "run",
-        "--domain",
-        BLOCKS / "domain.pddl",
-        "--problem",
-        BLOCKS / "p01.pddl",
-        "--max-steps",
-        "0",
-    )
-    assert run.returncode == 2 and "max-steps" in run.stderr
-    assert "Traceback" not in run.stderr
+    for option, value, named in (
+        ("--observability", "sideways", "observability"),
+        ("--proposer", "oracle", "proposer"),
+        ("--max-steps", "0", "max-steps"),
+        ("--planner-timeout", "nan", "planner_timeout_s"),
+    ):
+        run = psalmv(
+            "run",
+            "--domain",
+            BLOCKS / "domain.pddl",
+            "--problem",
+            BLOCKS / "p01.pddl",
+            option,
+            value,
+        )
+        assert run.returncode == 2 and named in run.stderr, (option, run.stderr)
+        assert "Traceback" not in run.stderr
