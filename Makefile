@@ -3,8 +3,9 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+PORT ?= 8000
 
-.PHONY: install run test lint typecheck bench clean
+.PHONY: install run induce test lint typecheck bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -14,8 +15,12 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-## Learn blocksworld's actions by acting (symbolic backends), print the domain and its F1.
+## The service (API + embedded workers, SQLite, filesystem broker) with a demo job.
 run: $(STAMP)
+	$(BIN)/psalmv serve --port $(PORT) --demo benchmarks/pddl/blocksworld
+
+## The same induction in-process: learn blocksworld, print the domain and its F1.
+induce: $(STAMP)
 	$(BIN)/psalmv run --env pddl --domain benchmarks/pddl/blocksworld/domain.pddl \
 		--problem benchmarks/pddl/blocksworld/p01.pddl --seed 0 --out out/blocksworld
 
@@ -24,8 +29,8 @@ test: $(STAMP) lint typecheck
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check app workers tests bench
-	$(BIN)/ruff format --check app workers tests bench
+	$(BIN)/ruff check app workers migrations tests bench
+	$(BIN)/ruff format --check app workers migrations tests bench
 
 typecheck: $(STAMP)
 	$(BIN)/mypy

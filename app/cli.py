@@ -8,6 +8,7 @@ Parser repairs (warnings) go to stderr as ``warning: ...``.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -250,6 +251,54 @@ def run_command(
     if as_json:
         _emit_json(summary)
     raise typer.Exit(0 if summary["goal_reached"] else 1)
+
+
+@cli.command("serve")
+def serve_command(
+    host: Annotated[str, typer.Option(help="Address to listen on.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(help="Port to listen on.")] = 8000,
+    workers: Annotated[
+        bool, typer.Option(help="Start the embedded Celery workers (one per queue group).")
+    ] = True,
+    demo: Annotated[
+        Path | None,
+        typer.Option(help="A benchmark folder (domain.pddl, p01.pddl) to submit as a first job."),
+    ] = None,
+) -> None:
+    """The API and its workers: SQLite and a filesystem broker unless PSALMV_* say otherwise."""
+    from app.serve import run_service
+
+    with _user_errors():
+        demo_job = _demo_request(demo) if demo is not None else None
+    raise typer.Exit(run_service(host, port, start_embedded_workers=workers, demo=demo_job))
+
+
+def _demo_request(folder: Path) -> dict[str, Any]:
+    domain = _read(folder / "domain.pddl", str)
+    problem = _read(folder / "p01.pddl", str)
+    return {"env": {"name": "pddl", "options": {"domain": domain, "problem": problem}}, "seed": 0}
+
+
+@cli.command("worker")
+def worker_command(
+    queues: Annotated[str, typer.Option(help="Comma-separated: default, env, planner, llm.")] = (
+        "default,env,planner,llm"
+    ),
+    concurrency: Annotated[int, typer.Option(help="Worker processes.")] = 1,
+    name: Annotated[str, typer.Option(help="Worker name (host is appended).")] = "psalmv",
+) -> None:
+    """A Celery worker for a deployment (the settings name the database and broker)."""
+    from app.service.dispatch import QUEUES
+
+    with _user_errors():
+        wanted = [q.strip() for q in queues.split(",") if q.strip()]
+        unknown = sorted(set(wanted) - set(QUEUES))
+        if unknown or not wanted:
+            raise InputError(f"--queues: unknown {unknown or queues!r}; known: {', '.join(QUEUES)}")
+    from app.serve import worker_command as command
+
+    argv = command(name, ",".join(wanted), concurrency)
+    os.execv(argv[0], argv)
 
 
 def main() -> None:

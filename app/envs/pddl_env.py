@@ -232,7 +232,7 @@ def _pddl_source(kind: str, text: object, path: object) -> tuple[str, str]:
     if text is not None:
         if not isinstance(text, str):
             raise EnvSpecError(f"option {kind!r} must be PDDL text, got {type(text).__name__}")
-        return text, ""
+        return text, kind  # errors name the option the text came in
     if not isinstance(path, str | PathLike):
         raise EnvSpecError(f"option '{kind}_path' must be a file path, got {type(path).__name__}")
     file = Path(path)

@@ -1,0 +1,38 @@
+"""Request bodies of the jobs API; pydantic checks types and ranges at the boundary."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class EnvRequest(_Strict):
+    name: str = Field(min_length=1, max_length=64)
+    options: dict[str, Any] = Field(default_factory=dict)
+
+
+class Budget(_Strict):
+    max_iterations: int | None = Field(None, ge=1)
+    max_steps: int | None = Field(None, ge=1)
+    planner_timeout_s: float | None = Field(None, gt=0, allow_inf_nan=False)
+    max_wall_s: float | None = Field(None, gt=0, allow_inf_nan=False)
+
+
+class Ablations(_Strict):
+    prospection: bool = True
+    error_prediction: bool = True
+    problem_check: bool = True
+    hard_evidence: bool = True
+
+
+class JobRequest(_Strict):
+    env: EnvRequest
+    proposer: str = "symbolic"
+    seed: int = Field(0, ge=0, lt=2**31)
+    budget: Budget = Field(default_factory=Budget)
+    ablations: Ablations = Field(default_factory=Ablations)

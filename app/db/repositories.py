@@ -1,0 +1,403 @@
+"""Every query of the service. Each repository wraps a session; the caller owns the
+transaction (``with transaction(url) as session``) and commits by leaving the block."""
+
+from __future__ import annotations
+
+import base64
+import hashlib
+from collections.abc import Sequence
+from datetime import datetime
+from typing import Any, TypeVar
+
+from sqlalchemy import func, select, update
+from sqlalchemy.orm import Session
+
+from app.db.models import (
+    BeliefSnapshotRow,
+    DomainVersionRow,
+    ExecutedActionRow,
+    IterationRow,
+    JobRow,
+    LLMCallRow,
+    LoopStateRow,
+    ObservationRow,
+    PlannerRunRow,
+    ProblemVersionRow,
+    StepRunRow,
+    utcnow,
+)
+
+ACTIVE = ("queued", "running")
+V = TypeVar("V", DomainVersionRow, ProblemVersionRow)
+TERMINAL = ("succeeded", "exhausted", "failed", "cancelled")
+
+
+class Jobs:
+    def __init__(self, session: Session) -> None:
+        self.session = session
+
+    def add(self, job: JobRow) -> JobRow:
+        self.session.add(job)
+        self.session.flush()
+        return job
+
+    def get(self, job_id: str) -> JobRow | None:
+        return self.session.get(JobRow, job_id)
+
+    def locked(self, job_id: str) -> JobRow | None:
+        """The job, locked against concurrent writers until the transaction ends (Postgres;
+        SQLite transactions here begin IMMEDIATE, which locks the whole file)."""
+        return self.session.scalars(
+            select(JobRow).where(JobRow.id == job_id).with_for_update()
+        ).one_or_none()
+
+    def page(
+        self, status: str | None, cursor: str | None, limit: int
+    ) -> tuple[list[JobRow], str | None]:
+        """Newest first; ``cursor`` continues after the last job of the previous page."""
+        query = select(JobRow).order_by(JobRow.created_at.desc(), JobRow.id.desc())
+        if status:
+            query = query.where(JobRow.status == status)
+        if cursor:
+            created, job_id = decode_cursor(cursor)
+            query = query.where(
+                (JobRow.created_at < created)
+                | ((JobRow.created_at == created) & (JobRow.id < job_id))
+            )
+        rows = list(self.session.scalars(query.limit(limit + 1)))
+        more = len(rows) > limit
+        rows = rows[:limit]
+        return rows, encode_cursor(rows[-1]) if more and rows else None
+
+    def active(self) -> list[JobRow]:
+        return list(self.session.scalars(select(JobRow).where(JobRow.status.in_(ACTIVE))))
+
+    def advance(self, job_id: str, seq: int, epoch: int, **values: Any) -> bool:
+        """Record that step ``seq`` is done, unless another delivery did it first or the job
+        was cancelled or resumed meanwhile (its epoch changed). True when this one won."""
+        result = self.session.execute(
+            update(JobRow)
+            .where(JobRow.id == job_id, JobRow.next_seq == seq, JobRow.epoch == epoch)
+            .values(next_seq=seq + 1, updated_at=utcnow(), **values)
+            .execution_options(synchronize_session=False)
+        )
+        return bool(getattr(result, "rowcount", 0))
+
+
+def encode_cursor(job: JobRow) -> str:
+    raw = f"{job.created_at.isoformat()}|{job.id}"
+    return base64.urlsafe_b64encode(raw.encode()).decode()
+
+
+def decode_cursor(cursor: str) -> tuple[datetime, str]:
+    """Raises ValueError for a cursor this service did not make."""
+    try:
+        created, job_id = base64.urlsafe_b64decode(cursor.encode()).decode().split("|", 1)
+        return datetime.fromisoformat(created), job_id
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise ValueError(f"not a cursor of this service: {cursor!r}") from exc
+
+
+class LoopStates:
+    def __init__(self, session: Session) -> None:
+        self.session = session
+
+    def get(self, job_id: str) -> LoopStateRow | None:
+        return self.session.get(LoopStateRow, job_id)
+
+    def put(self, job_id: str, seq: int, state: str) -> None:
+        row = self.session.get(LoopStateRow, job_id)
+        if row is None:
+            self.session.add(LoopStateRow(job_id=job_id, seq=seq, state=state))
+        else:
+            row.seq, row.state = seq, state
+
+
+class StepRuns:
+    def __init__(self, session: Session) -> None:
+        self.session = session
+
+    def get(self, job_id: str, seq: int) -> StepRunRow | None:
+        return self.session.scalars(
+            select(StepRunRow).where(StepRunRow.job_id == job_id, StepRunRow.seq == seq)
+        ).one_or_none()
+
+    def claim(
+        self, job_id: str, seq: int, iteration: int, kind: str, input: dict[str, Any], worker: str
+    ) -> StepRunRow:
+        """The step run, marked running; a step tried before gets its attempt counted."""
+        row = self.get(job_id, seq)
+        if row is None:
+            row = StepRunRow(
+                job_id=job_id,
+                seq=seq,
+                iteration=iteration,
+                kind=kind,
+                status="running",
+                input=input,
+                attempt=1,
+                worker=worker,
+            )
+            self.session.add(row)
+        else:
+            row.attempt += 1
+            row.status, row.worker, row.error = "running", worker, None
+            row.started_at, row.finished_at = utcnow(), None
+        self.session.flush()
+        return row
+
+    def for_job(self, job_id: str, iteration: int | None = None) -> list[StepRunRow]:
+        query = select(StepRunRow).where(StepRunRow.job_id == job_id)
+        if iteration is not None:
+            query = query.where(StepRunRow.iteration == iteration)
+        return list(self.session.scalars(query.order_by(StepRunRow.seq)))
+
+    def count(self, job_id: str) -> int:
+        return (
+            self.session.scalar(
+                select(func.count()).select_from(StepRunRow).where(StepRunRow.job_id == job_id)
+            )
+            or 0
+        )
+
+
+class Iterations:
+    def __init__(self, session: Session) -> None:
+        self.session = session
+
+    def add(self, job_id: str, number: int, source: str) -> None:
+        self.session.add(IterationRow(job_id=job_id, number=number, source=source))
+
+    def for_job(self, job_id: str) -> list[IterationRow]:
+        return list(
+            self.session.scalars(
+                select(IterationRow)
+                .where(IterationRow.job_id == job_id)
+                .order_by(IterationRow.number)
+            )
+        )
+
+    def get(self, job_id: str, number: int) -> IterationRow | None:
+        return self.session.scalars(
+            select(IterationRow).where(IterationRow.job_id == job_id, IterationRow.number == number)
+        ).one_or_none()
+
+
+class Trajectories:
+    """Executed actions and the observations around them."""
+
+    def __init__(self, session: Session) -> None:
+        self.session = session
+
+    def add_observation(
+        self,
+        job_id: str,
+        step_run_id: int,
+        kind: str,
+        true_atoms: list[str],
+        hidden: list[str],
+        image: bytes | None,
+    ) -> ObservationRow:
+        row = ObservationRow(
+            job_id=job_id,
+            step_run_id=step_run_id,
+            kind=kind,
+            true_atoms=true_atoms,
+            hidden=hidden,
+            image=image,
+        )
+        self.session.add(row)
+        self.session.flush()
+        return row
+
+    def add_action(
+        self,
+        job_id: str,
+        step_run_id: int,
+        iteration: int,
+        index: int,
+        transition: dict[str, Any],
+        succeeded: bool,
+        observation_id: int | None,
+    ) -> None:
+        self.session.add(
+            ExecutedActionRow(
+                job_id=job_id,
+                step_run_id=step_run_id,
+                iteration=iteration,
+                index=index,
+                action=transition["action"],
+                succeeded=succeeded,
+                transition=transition,
+                observation_id=observation_id,
+            )
+        )
+
+    def transitions(self, job_id: str, start: int, stop: int) -> list[dict[str, Any]]:
+        """The stored transitions ``start <= index < stop``, in order."""
+        return list(
+            self.session.scalars(
+                select(ExecutedActionRow.transition)
+                .where(
+                    ExecutedActionRow.job_id == job_id,
+                    ExecutedActionRow.index >= start,
+                    ExecutedActionRow.index < stop,
+                )
+                .order_by(ExecutedActionRow.index)
+            )
+        )
+
+    def actions(self, job_id: str, iteration: int | None = None) -> list[ExecutedActionRow]:
+        query = select(ExecutedActionRow).where(ExecutedActionRow.job_id == job_id)
+        if iteration is not None:
+            query = query.where(ExecutedActionRow.iteration == iteration)
+        return list(self.session.scalars(query.order_by(ExecutedActionRow.index)))
+
+    def observations(self, step_run_ids: Sequence[int]) -> list[ObservationRow]:
+        if not step_run_ids:
+            return []
+        return list(
+            self.session.scalars(
+                select(ObservationRow)
+                .where(ObservationRow.step_run_id.in_(step_run_ids))
+                .order_by(ObservationRow.id)
+            )
+        )
+
+    def observation(self, job_id: str, observation_id: int) -> ObservationRow | None:
+        row = self.session.get(ObservationRow, observation_id)
+        return row if row is not None and row.job_id == job_id else None
+
+
+class Versions:
+    """Domain and problem files, stored when their text changes."""
+
+    def __init__(self, session: Session) -> None:
+        self.session = session
+
+    def record(
+        self,
+        model: type[V],
+        job_id: str,
+        text: str,
+        reason: str,
+        iteration: int,
+        step_run_id: int | None,
+    ) -> V | None:
+        """A new version if ``text`` differs from the latest one; else None."""
+        digest = hashlib.sha256(text.encode()).hexdigest()
+        latest = self.latest(model, job_id)
+        if latest is not None and latest.sha256 == digest:
+            return None
+        row = model(
+            job_id=job_id,
+            version=(latest.version + 1) if latest else 1,
+            text=text,
+            sha256=digest,
+            parent_id=latest.id if latest else None,
+            reason=reason,
+            iteration=iteration,
+            step_run_id=step_run_id,
+        )
+        self.session.add(row)
+        self.session.flush()
+        return row
+
+    def latest(self, model: type[V], job_id: str) -> V | None:
+        return self.session.scalars(
+            select(model).where(model.job_id == job_id).order_by(model.version.desc()).limit(1)
+        ).one_or_none()
+
+    def get(self, model: type[V], job_id: str, version: int) -> V | None:
+        return self.session.scalars(
+            select(model).where(model.job_id == job_id, model.version == version)
+        ).one_or_none()
+
+    def all(self, model: type[V], job_id: str) -> list[V]:
+        return list(
+            self.session.scalars(
+                select(model).where(model.job_id == job_id).order_by(model.version)
+            )
+        )
+
+
+class Beliefs:
+    def __init__(self, session: Session) -> None:
+        self.session = session
+
+    def add(
+        self,
+        job_id: str,
+        step_run_id: int,
+        iteration: int,
+        belief: dict[str, Any],
+        uncertain: int,
+        f1: float | None,
+    ) -> None:
+        self.session.add(
+            BeliefSnapshotRow(
+                job_id=job_id,
+                step_run_id=step_run_id,
+                iteration=iteration,
+                belief=belief,
+                uncertain_nodes=uncertain,
+                f1=f1,
+            )
+        )
+
+    def latest(self, job_id: str, iteration: int | None = None) -> BeliefSnapshotRow | None:
+        query = select(BeliefSnapshotRow).where(BeliefSnapshotRow.job_id == job_id)
+        if iteration is not None:
+            query = query.where(BeliefSnapshotRow.iteration == iteration)
+        return self.session.scalars(
+            query.order_by(BeliefSnapshotRow.id.desc()).limit(1)
+        ).one_or_none()
+
+
+class PlannerRuns:
+    def __init__(self, session: Session) -> None:
+        self.session = session
+
+    def add(
+        self,
+        job_id: str,
+        step_run_id: int,
+        iteration: int,
+        status: str,
+        plan: list[str] | None,
+        time_s: float,
+        message: str,
+    ) -> None:
+        self.session.add(
+            PlannerRunRow(
+                job_id=job_id,
+                step_run_id=step_run_id,
+                iteration=iteration,
+                status=status,
+                plan=plan,
+                time_s=time_s,
+                message=message,
+            )
+        )
+
+    def for_iteration(self, job_id: str, iteration: int) -> list[PlannerRunRow]:
+        return list(
+            self.session.scalars(
+                select(PlannerRunRow)
+                .where(PlannerRunRow.job_id == job_id, PlannerRunRow.iteration == iteration)
+                .order_by(PlannerRunRow.id)
+            )
+        )
+
+
+class LLMCalls:
+    def __init__(self, session: Session) -> None:
+        self.session = session
+
+    def count(self, job_id: str) -> int:
+        return (
+            self.session.scalar(
+                select(func.count()).select_from(LLMCallRow).where(LLMCallRow.job_id == job_id)
+            )
+            or 0
+        )

@@ -1,0 +1,153 @@
+"""Creating, cancelling, resuming and recovering jobs.
+
+Every input is checked before anything is stored (a rejected request leaves nothing
+behind). A job's row is committed before its first task is enqueued, so a worker always
+finds what it is sent; the task id is chosen first and stored with the row.
+"""
+
+from __future__ import annotations
+
+import uuid
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from typing import Any
+
+from app.db.engine import transaction
+from app.db.models import JobRow, utcnow
+from app.db.repositories import ACTIVE, Jobs
+from app.envs import make_environment
+from app.induction.backends import PROPOSERS, UnknownProposerError
+from app.induction.state import LoopConfig, Phase
+from app.service.dispatch import Dispatcher, StepMessage
+
+
+class JobNotFoundError(LookupError):
+    pass
+
+
+class JobStateError(Exception):
+    """The job is not in a state where the request makes sense (409)."""
+
+
+@dataclass(frozen=True)
+class JobSpec:
+    env_name: str
+    env_options: dict[str, Any] = field(default_factory=dict)
+    proposer: str = "symbolic"
+    config: LoopConfig = field(default_factory=LoopConfig)
+
+    def checked(self) -> JobSpec:
+        """This spec, if a run can be built from it; else the environment's, the proposer's
+        or the budget's own error (EnvSpecError, PDDLError, UnknownProposerError, ValueError)."""
+        self.config.checked()
+        if self.proposer not in PROPOSERS:
+            raise UnknownProposerError(
+                f"unknown proposer {self.proposer!r}; available: {', '.join(PROPOSERS)}"
+            )
+        make_environment(self.env_name, self.env_options)
+        return self
+
+
+def create_job(url: str, spec: JobSpec, dispatcher: Dispatcher) -> JobRow:
+    spec = spec.checked()
+    job_id = uuid.uuid4().hex
+    with transaction(url) as session:
+        job = Jobs(session).add(
+            JobRow(
+                id=job_id,
+                status="queued",
+                env_name=spec.env_name,
+                env_options=spec.env_options,
+                proposer=spec.proposer,
+                seed=spec.config.seed,
+                config=spec.config.to_json(),
+                phase=str(Phase.INIT),
+                iteration=0,
+                next_seq=0,
+                epoch=0,
+                metrics={"nes": 0, "nr": 0, "goal_reached": False},
+                message="",
+            )
+        )
+    _send(url, dispatcher, job, StepMessage(job_id, 0, 0, Phase.INIT))
+    return get_job(url, job_id)
+
+
+def get_job(url: str, job_id: str) -> JobRow:
+    with transaction(url) as session:
+        job = Jobs(session).get(job_id)
+        if job is None:
+            raise JobNotFoundError(job_id)
+        return job
+
+
+def cancel_job(url: str, job_id: str) -> JobRow:
+    with transaction(url) as session:
+        job = Jobs(session).locked(job_id)
+        if job is None:
+            raise JobNotFoundError(job_id)
+        if job.status not in ACTIVE:
+            raise JobStateError(
+                f"job {job_id} is {job.status}; only a queued or running job can be cancelled"
+            )
+        job.status, job.epoch = "cancelled", job.epoch + 1
+        job.finished_at, job.message = utcnow(), "cancelled on request"
+    return get_job(url, job_id)
+
+
+def resume_job(url: str, job_id: str, dispatcher: Dispatcher) -> JobRow:
+    """Continue from the first step not recorded. A running job is re-sent its step (its
+    worker may have died); a failed or cancelled one runs again from where it stopped."""
+    with transaction(url) as session:
+        job = Jobs(session).locked(job_id)
+        if job is None:
+            raise JobNotFoundError(job_id)
+        if job.status in ("succeeded", "exhausted"):
+            raise JobStateError(f"job {job_id} is {job.status}; there is nothing to resume")
+        job.status = "queued" if job.next_seq == 0 else "running"
+        job.epoch += 1
+        job.error, job.finished_at = None, None
+        message = StepMessage(job.id, job.next_seq, job.epoch, Phase(job.phase))
+    _send(url, dispatcher, job, message)
+    return get_job(url, job_id)
+
+
+def schedule_recovery(url: str, dispatcher: Dispatcher, stale_after_s: float) -> int:
+    """At worker start: for every active job, a check once it would be stale. Returns how
+    many were scheduled."""
+    now = datetime.now(UTC)
+    with transaction(url) as session:
+        jobs = [(j.id, j.next_seq, _aware(j.updated_at)) for j in Jobs(session).active()]
+    for job_id, seq, updated in jobs:
+        age = (now - updated).total_seconds()
+        dispatcher.send_recover(job_id, seq, max(0.0, stale_after_s - age))
+    return len(jobs)
+
+
+def recover_if_stale(
+    url: str, job_id: str, seen_seq: int, stale_after_s: float, dispatcher: Dispatcher
+) -> bool:
+    """Resume the job if it has not moved past ``seen_seq`` for ``stale_after_s``."""
+    with transaction(url) as session:
+        job = Jobs(session).get(job_id)
+        if job is None or job.status not in ACTIVE or job.next_seq != seen_seq:
+            return False
+        age = (datetime.now(UTC) - _aware(job.updated_at)).total_seconds()
+        if age < stale_after_s:
+            dispatcher.send_recover(job_id, seen_seq, stale_after_s - age)
+            return False
+    resume_job(url, job_id, dispatcher)
+    return True
+
+
+def _send(url: str, dispatcher: Dispatcher, job: JobRow, message: StepMessage) -> None:
+    task_id = dispatcher.send(message, job.proposer)
+    with transaction(url) as session:
+        row = Jobs(session).get(job.id)
+        if row is not None:
+            row.celery_task_id = task_id
+
+
+def _aware(moment: datetime) -> datetime:
+    """SQLite returns naive datetimes; they were written in UTC."""
+    return moment if moment.tzinfo else moment.replace(tzinfo=UTC)

@@ -1,0 +1,325 @@
+"""Run one step of a job: check the message, claim the step, run the loop's pure step
+function, and commit its result with everything it produced, in one transaction.
+
+Delivery is at least once (``acks_late``), so a step may arrive twice or after the job was
+cancelled or resumed. The commit is conditional on the job still waiting for this step in
+this epoch; whichever delivery commits first wins, the other's work is thrown away and
+nothing is recorded twice.
+"""
+
+from __future__ import annotations
+
+import traceback
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app.db.engine import transaction
+from app.db.models import DomainVersionRow, JobRow, ProblemVersionRow, StepRunRow, utcnow
+from app.db.repositories import (
+    ACTIVE,
+    Beliefs,
+    Iterations,
+    Jobs,
+    LoopStates,
+    PlannerRuns,
+    StepRuns,
+    Trajectories,
+    Versions,
+)
+from app.induction.evidence import Transition
+from app.induction.loop import Record, advance, believed_domain, start
+from app.induction.runner import evaluate, summarise
+from app.induction.state import LoopConfig, LoopState, Phase, Status
+from app.metrics import F1Report
+from app.pddl.writer import write_domain, write_problem
+from app.service.dispatch import StepMessage
+from app.service.runs import (
+    Run,
+    RunCache,
+    after_step,
+    load_state,
+    prepare_env,
+    state_text,
+    transition_count,
+)
+
+# A step whose worker died this many times in a row (a crash, or the hard time limit) is
+# not tried again automatically: the job fails with a message and can be resumed by hand.
+MAX_ATTEMPTS = 3
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    next: StepMessage | None  # the step to enqueue now, if any
+    note: str
+    proposer: str = "symbolic"  # routes the next step's queue
+
+
+class _Superseded(Exception):
+    """Another delivery committed this step first, or the job's epoch moved on."""
+
+
+def run_step(url: str, message: StepMessage, cache: RunCache, worker: str) -> StepOutcome:
+    with transaction(url) as session:
+        verdict = _admit(session, message)
+        if isinstance(verdict, StepOutcome):
+            return verdict
+        job = verdict
+        proposer = job.proposer
+        config = LoopConfig.from_json(job.config)
+        run = cache.get(job.id, job.env_name, job.env_options, job.proposer, config)
+        state = _load(session, job, run, config)
+        died = StepRuns(session).get(job.id, message.seq)
+        crashed_before = died is not None and died.status == "running"
+        step = StepRuns(session).claim(
+            job.id,
+            message.seq,
+            state.iteration,
+            str(message.phase),
+            {"seq": message.seq, "epoch": message.epoch, "phase": str(message.phase)},
+            worker,
+        )
+        if job.status == "queued":
+            job.status = "running"
+        step_id, attempt = step.id, step.attempt
+
+    if crashed_before and attempt > MAX_ATTEMPTS:
+        cache.drop(message.job_id)
+        reason = RuntimeError(
+            f"the worker running this step died {attempt - 1} times (a crash, or the hard "
+            "time limit); resume the job to try again"
+        )
+        _record_failure(url, message, step_id, reason)
+        return StepOutcome(None, f"failed: {reason}")
+
+    run.env.captured.clear()
+    try:
+        prepare_env(run, state)
+        if message.phase is Phase.DONE:
+            new_state, record = state, _final_summary(state, run)
+        else:
+            new_state, record = advance(state, run.world)
+    except Exception as exc:  # the step's own failure: recorded on the job, never raised
+        cache.drop(message.job_id)
+        _record_failure(url, message, step_id, exc)
+        return StepOutcome(None, f"failed: {type(exc).__name__}: {exc}")
+
+    try:
+        with transaction(url) as session:
+            _commit(session, message, step_id, run, state, new_state, record)
+    except _Superseded:
+        cache.drop(message.job_id)
+        return StepOutcome(None, "skipped: another delivery recorded this step first")
+    after_step(run, state, new_state)
+    if message.phase is Phase.DONE:
+        return StepOutcome(None, f"finished: {new_state.status}")
+    successor = StepMessage(message.job_id, message.seq + 1, message.epoch, new_state.phase)
+    return StepOutcome(successor, "ran", proposer)
+
+
+# --------------------------------------------------------------------------- admission
+
+
+def _admit(session: Session, message: StepMessage) -> JobRow | StepOutcome:
+    """The job, if this message is the step it waits for; else what to do instead."""
+    job = Jobs(session).get(message.job_id)
+    if job is None:
+        return StepOutcome(None, "skipped: no such job")
+    if job.epoch != message.epoch:
+        return StepOutcome(None, "skipped: the job was cancelled or resumed since")
+    if job.status not in ACTIVE:
+        return StepOutcome(None, f"skipped: the job is {job.status}")
+    if job.next_seq > message.seq:
+        # Done already. A redelivery after a crash between commit and enqueue must enqueue
+        # the successor; if anyone claimed that one already, it is on its way.
+        successor_claimed = StepRuns(session).get(job.id, job.next_seq) is not None
+        if job.next_seq == message.seq + 1 and not successor_claimed:
+            successor = StepMessage(job.id, job.next_seq, job.epoch, Phase(job.phase))
+            note = "skipped: already recorded; successor re-sent"
+            return StepOutcome(successor, note, job.proposer)
+        return StepOutcome(None, "skipped: already recorded")
+    if job.next_seq < message.seq or job.phase != message.phase:
+        return StepOutcome(None, f"skipped: the job waits for step {job.next_seq} ({job.phase})")
+    return job
+
+
+def _load(session: Session, job: JobRow, run: Run, config: LoopConfig) -> LoopState:
+    row = LoopStates(session).get(job.id)
+    if row is None:
+        return start(config)
+    count = transition_count(row.state)
+    if len(run.transitions) > count:
+        run.transitions = ()
+    missing = Trajectories(session).transitions(job.id, len(run.transitions), count)
+    run.transitions = (*run.transitions, *map(Transition.from_json, missing))
+    return load_state(row.state, run.world.skeleton, run.transitions)
+
+
+# --------------------------------------------------------------------------- commit
+
+
+def _commit(
+    session: Session,
+    message: StepMessage,
+    step_id: int,
+    run: Run,
+    before: LoopState,
+    after: LoopState,
+    record: Record,
+) -> None:
+    job_id, phase = message.job_id, message.phase
+    report = _f1(run, after) if phase in (Phase.INIT, Phase.UPDATE) else None
+    f1 = report.f1 if report else None
+    values: dict[str, Any] = {
+        "phase": str(after.phase),
+        "iteration": after.iteration,
+        "message": after.message,
+        "metrics": _metrics(after, report, session, job_id),
+    }
+    if phase is Phase.DONE:
+        values.update(
+            status=str(after.status),
+            finished_at=utcnow(),
+            metrics={**values["metrics"], **_summary_metrics(record)},
+            result={k: v for k, v in record.items() if k not in ("domain_pddl", "problem_pddl")},
+        )
+    if not Jobs(session).advance(job_id, message.seq, message.epoch, **values):
+        raise _Superseded
+    LoopStates(session).put(job_id, message.seq + 1, state_text(after))
+    step = session.get(StepRunRow, step_id)
+    assert step is not None
+    step.status, step.output, step.finished_at = "succeeded", record, utcnow()
+    _store_trajectory(session, job_id, step_id, run, before, after)
+    _store_artifacts(session, job_id, step_id, run, phase, before, after, record, f1)
+
+
+def _store_trajectory(
+    session: Session, job_id: str, step_id: int, run: Run, before: LoopState, after: LoopState
+) -> None:
+    """The observations the step made and the actions it executed, linked to each other."""
+    trajectories = Trajectories(session)
+    new = after.transitions[len(before.transitions) :]
+    stepped = []
+    for captured in run.env.captured:
+        row = trajectories.add_observation(
+            job_id,
+            step_id,
+            captured.kind,
+            sorted(map(str, captured.observation.true_atoms)),
+            sorted(map(str, captured.observation.hidden)),
+            captured.image,
+        )
+        if captured.kind == "step":
+            stepped.append(row.id)
+    for offset, transition in enumerate(new):
+        trajectories.add_action(
+            job_id,
+            step_id,
+            after.iteration,
+            len(before.transitions) + offset,
+            transition.to_json(),
+            transition.succeeded,
+            stepped[offset] if offset < len(stepped) else None,
+        )
+
+
+def _store_artifacts(
+    session: Session,
+    job_id: str,
+    step_id: int,
+    run: Run,
+    phase: Phase,
+    before: LoopState,
+    after: LoopState,
+    record: Record,
+    f1: float | None,
+) -> None:
+    versions = Versions(session)
+    if phase is Phase.SAMPLE and after.iteration > before.iteration:
+        Iterations(session).add(job_id, after.iteration, str(record.get("source", "")))
+    if phase in (Phase.INIT, Phase.UPDATE) and after.belief is not None:
+        Beliefs(session).add(
+            job_id,
+            step_id,
+            after.iteration,
+            after.belief.to_json(),
+            len(after.belief.uncertain_nodes()),
+            f1,
+        )
+        reason = (
+            "the empty belief"
+            if phase is Phase.INIT
+            else f"belief update after {len(after.transitions)} executed actions"
+        )
+        text = write_domain(believed_domain(after, run.world))
+        versions.record(DomainVersionRow, job_id, text, reason, after.iteration, step_id)
+    if after.problem is not None and after.problem != before.problem:
+        reason = {
+            Phase.INIT: "problem file from the first observation",
+            Phase.CHECK: "problem check: " + "; ".join(record.get("differences", [])),
+        }.get(phase, "initial state re-observed after a reset")
+        text = write_problem(after.problem)
+        versions.record(ProblemVersionRow, job_id, text, reason, after.iteration, step_id)
+    planner = str(record.get("planner", ""))
+    if phase is Phase.VALIDATE and planner and not planner.startswith("skipped"):
+        PlannerRuns(session).add(
+            job_id,
+            step_id,
+            after.iteration,
+            planner,
+            record.get("plan"),
+            float(record.get("time_s", 0.0)),
+            "",
+        )
+
+
+def _f1(run: Run, state: LoopState) -> F1Report | None:
+    """The current belief against the ground truth (evaluation only, never the learner's)."""
+    return evaluate(run.env, believed_domain(state, run.world))
+
+
+def _metrics(
+    state: LoopState, report: F1Report | None, session: Session, job_id: str
+) -> dict[str, Any]:
+    job = Jobs(session).get(job_id)
+    previous = dict(job.metrics) if job else {}
+    scores = (
+        {"f1": report.f1, "precision": report.precision, "recall": report.recall} if report else {}
+    )
+    return {
+        **previous,
+        **scores,
+        "nes": state.nes,
+        "nr": state.nr,
+        "goal_reached": state.status is Status.SUCCEEDED,
+    }
+
+
+def _final_summary(state: LoopState, run: Run) -> Record:
+    return summarise(state, run.world, run.env).summary()
+
+
+def _summary_metrics(summary: Record) -> dict[str, Any]:
+    keys = ("f1", "precision", "recall", "nr", "nes", "goal_reached", "iterations", "wall_s")
+    return {key: summary[key] for key in keys}
+
+
+def _record_failure(url: str, message: StepMessage, step_id: int, exc: BaseException) -> None:
+    detail = "".join(traceback.format_exception(exc))
+    with transaction(url) as session:
+        step = session.get(StepRunRow, step_id)
+        if step is not None:
+            step.status, step.error, step.finished_at = "failed", detail, utcnow()
+        job = Jobs(session).get(message.job_id)
+        if job is not None and job.epoch == message.epoch and job.next_seq == message.seq:
+            job.status = "failed"
+            job.finished_at = utcnow()
+            job.error = {
+                "step": str(message.phase),
+                "seq": message.seq,
+                "type": type(exc).__name__,
+                "message": str(exc) or type(exc).__name__,
+            }
+            job.message = f"step {message.seq} ({message.phase}) failed: {job.error['message']}"

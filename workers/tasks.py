@@ -1,0 +1,94 @@
+"""The thin tasks: one per step of the loop, plus recovery. Each takes ids, runs the step
+through ``app.service.steps`` (which loads, computes and commits), then enqueues the next."""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+from typing import Any
+
+from celery.signals import worker_process_init, worker_ready
+
+from app.db.engine import dispose_engines
+from app.induction.state import Phase
+from app.service.dispatch import RECOVER_TASK, TASKS, StepMessage
+from app.service.jobs import recover_if_stale, schedule_recovery
+from app.service.runs import RunCache
+from app.service.steps import run_step
+from app.settings import get_settings
+from workers.celery_app import app, dispatcher
+
+log = logging.getLogger(__name__)
+RUNS = RunCache()  # this process's jobs: worlds and environments, so replay is rare
+
+
+def _step(phase: Phase, job_id: str, seq: int, epoch: int) -> str:
+    settings = get_settings()
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    message = StepMessage(job_id, seq, epoch, phase)
+    outcome = run_step(settings.resolved_database_url, message, RUNS, worker)
+    if outcome.next is not None:
+        dispatcher.send(outcome.next, outcome.proposer)
+    log.info("job %s step %d (%s): %s", job_id, seq, phase, outcome.note)
+    return outcome.note
+
+
+@app.task(name=TASKS[Phase.INIT])
+def init(job_id: str, seq: int, epoch: int) -> str:
+    return _step(Phase.INIT, job_id, seq, epoch)
+
+
+@app.task(name=TASKS[Phase.SAMPLE])
+def sample(job_id: str, seq: int, epoch: int) -> str:
+    return _step(Phase.SAMPLE, job_id, seq, epoch)
+
+
+@app.task(name=TASKS[Phase.EXECUTE])
+def execute(job_id: str, seq: int, epoch: int) -> str:
+    return _step(Phase.EXECUTE, job_id, seq, epoch)
+
+
+@app.task(name=TASKS[Phase.CHECK])
+def check(job_id: str, seq: int, epoch: int) -> str:
+    return _step(Phase.CHECK, job_id, seq, epoch)
+
+
+@app.task(name=TASKS[Phase.PREDICT])
+def predict_error(job_id: str, seq: int, epoch: int) -> str:
+    return _step(Phase.PREDICT, job_id, seq, epoch)
+
+
+@app.task(name=TASKS[Phase.UPDATE])
+def update_belief(job_id: str, seq: int, epoch: int) -> str:
+    return _step(Phase.UPDATE, job_id, seq, epoch)
+
+
+@app.task(name=TASKS[Phase.VALIDATE])
+def validate(job_id: str, seq: int, epoch: int) -> str:
+    return _step(Phase.VALIDATE, job_id, seq, epoch)
+
+
+@app.task(name=TASKS[Phase.DONE])
+def finish(job_id: str, seq: int, epoch: int) -> str:
+    return _step(Phase.DONE, job_id, seq, epoch)
+
+
+@app.task(name=RECOVER_TASK)
+def recover(job_id: str, seen_seq: int) -> bool:
+    settings = get_settings()
+    return recover_if_stale(
+        settings.resolved_database_url, job_id, seen_seq, settings.stale_after_s, dispatcher
+    )
+
+
+@worker_process_init.connect
+def _fresh_connections(**_: Any) -> None:
+    dispose_engines()  # pooled connections must not cross a fork
+
+
+@worker_ready.connect
+def _recover_stale_jobs(**_: Any) -> None:
+    settings = get_settings()
+    count = schedule_recovery(settings.resolved_database_url, dispatcher, settings.stale_after_s)
+    log.info("recovery checks scheduled for %d active jobs", count)
