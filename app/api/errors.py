@@ -10,14 +10,15 @@ from app.pddl.errors import PDDLError, PDDLSyntaxError
 
 
 def invalid(loc: list[str | int], msg: str, kind: str, **extra: Any) -> HTTPException:
-    """A 422 naming the field (``loc``, as pydantic's errors do) and the reason."""
-    detail = {"loc": ["body", *loc], "msg": msg, "type": kind, **extra}
+    """A 422 naming the field (``loc`` as pydantic's errors give it: ``["body", ...]`` or
+    ``["query", name]``) and the reason."""
+    detail = {"loc": loc, "msg": msg, "type": kind, **extra}
     return HTTPException(status_code=422, detail=[detail])
 
 
 def pddl_invalid(exc: PDDLError, env_loc: list[str | int]) -> HTTPException:
     source = getattr(exc, "source", "")
-    loc = [*env_loc, "options", source] if source else [*env_loc, "options"]
+    loc = ["body", *env_loc, "options", *([source] if source else [])]
     if isinstance(exc, PDDLSyntaxError):
         return invalid(
             loc,

@@ -103,7 +103,9 @@ async def submit_job(
 async def _bounded_body(request: Request, limit: int) -> bytes:
     declared = request.headers.get("content-length", "")
     too_big = invalid(
-        [], f"request body over the limit of {limit} bytes (PSALMV_MAX_REQUEST_BYTES)", "too_large"
+        ["body"],
+        f"request body over the limit of {limit} bytes (PSALMV_MAX_REQUEST_BYTES)",
+        "too_large",
     )
     if declared.isdigit() and int(declared) > limit:
         raise too_big
@@ -130,7 +132,7 @@ def _spec(body: JobRequest, settings: Settings) -> JobSpec:
     for key in body.env.options:
         if key.endswith("_path"):
             raise invalid(
-                ["env", "options", key],
+                ["body", "env", "options", key],
                 "file paths are not accepted over HTTP; send the file's text instead "
                 f"(option {key.removesuffix('_path')!r})",
                 "value_error",
@@ -155,7 +157,9 @@ def _spec(body: JobRequest, settings: Settings) -> JobSpec:
         value = default if asked is None else asked
         if limit is not None and value > limit:
             raise invalid(
-                ["budget", name], f"at most {limit} on this service, got {value}", "less_than_equal"
+                ["body", "budget", name],
+                f"at most {limit} on this service, got {value}",
+                "less_than_equal",
             )
         chosen[name] = value
     config = LoopConfig(seed=body.seed, **chosen, **body.ablations.model_dump())
@@ -170,11 +174,11 @@ def _create(settings: Settings, spec: JobSpec, dispatcher: Dispatcher) -> Any:
         except PDDLError as exc:
             raise pddl_invalid(exc, ["env"]) from None
         except EnvSpecError as exc:
-            raise invalid(["env"], str(exc), "env_spec") from None
+            raise invalid(["body", "env"], str(exc), "env_spec") from None
         except UnknownProposerError as exc:
-            raise invalid(["proposer"], str(exc), "value_error") from None
+            raise invalid(["body", "proposer"], str(exc), "value_error") from None
         except ValueError as exc:
-            raise invalid(["budget"], str(exc), "value_error") from None
+            raise invalid(["body", "budget"], str(exc), "value_error") from None
 
 
 @router.get("/jobs")
