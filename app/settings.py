@@ -38,6 +38,10 @@ class Settings(BaseSettings):
     # A job that made no progress for this long when a worker starts is resumed by it.
     stale_after_s: float = Field(360.0, gt=0)
 
+    # Modules imported by the API and every worker before work starts, comma-separated: a
+    # place to register environments of one's own (``app.envs.register``).
+    plugins: str = ""
+
     # LLM defaults (used by the LLM backends).
     llm_base_url: str = "http://127.0.0.1:8000/v1"
     llm_model: str = "gpt-4o"
@@ -45,6 +49,10 @@ class Settings(BaseSettings):
     llm_temperature: float = 0.0
     llm_max_tokens: int = 2048
     llm_timeout_s: float = 60.0
+
+    @property
+    def plugin_modules(self) -> list[str]:
+        return [name.strip() for name in self.plugins.split(",") if name.strip()]
 
     @property
     def resolved_database_url(self) -> str:

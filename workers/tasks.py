@@ -12,6 +12,7 @@ from celery.signals import worker_process_init, worker_ready
 
 from app.db.engine import dispose_engines
 from app.induction.state import Phase
+from app.plugins import load_plugins
 from app.service.dispatch import RECOVER_TASK, TASKS, StepMessage
 from app.service.jobs import recover_if_stale, schedule_recovery
 from app.service.runs import RunCache
@@ -20,6 +21,7 @@ from app.settings import get_settings
 from workers.celery_app import app, dispatcher
 
 log = logging.getLogger(__name__)
+load_plugins(get_settings())  # environments of one's own, before any task arrives
 RUNS = RunCache()  # this process's jobs: worlds and environments, so replay is rare
 
 

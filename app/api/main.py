@@ -7,6 +7,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
 from app.api.routes import health, router
+from app.plugins import load_plugins
 from app.service.dispatch import Dispatcher
 from app.settings import Settings, get_settings
 
@@ -18,6 +19,7 @@ def create_app(settings: Settings | None = None, dispatcher: Dispatcher | None =
         description="Learn planning actions' preconditions and effects by acting: induction jobs.",
     )
     api.state.settings = settings or get_settings()
+    load_plugins(api.state.settings)  # their environments are accepted in job requests
     if dispatcher is None:
         from workers.celery_app import CeleryDispatcher, create_celery
 

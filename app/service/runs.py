@@ -14,13 +14,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from app.envs import make_environment
-from app.envs.base import (
-    Environment,
-    GroundTruth,
-    Observation,
-    OracleGoal,
-    StepResult,
-)
+from app.envs.base import Environment, Observation, StepResult
+from app.envs.wrappers import DelegatingEnvironment
 from app.induction.backends import build_world
 from app.induction.evidence import Transition
 from app.induction.loop import World, replay_environment
@@ -37,15 +32,12 @@ class Captured:
     image: bytes | None
 
 
-class RecordingEnvironment(Environment):
+class RecordingEnvironment(DelegatingEnvironment):
     """Passes everything to the real environment and keeps the observations a step made
     (with their images), so the service can store them."""
 
     def __init__(self, inner: Environment) -> None:
-        super().__init__()
-        self.inner = inner
-        self.name = inner.name
-        self.observability = inner.observability
+        super().__init__(inner)
         self.captured: list[Captured] = []
 
     def _capture(self, kind: str, observation: Observation) -> None:
@@ -53,30 +45,14 @@ class RecordingEnvironment(Environment):
         self.captured.append(Captured(kind, observation, image))
 
     def _reset(self, seed: int | None) -> Observation:
-        observation = self.inner.reset(seed)
+        observation = super()._reset(seed)
         self._capture("reset", observation)
         return observation
 
     def _step(self, action: GroundAction) -> StepResult:
-        result = self.inner.step(action)
+        result = super()._step(action)
         self._capture("step", result.observation)
         return result
-
-    def skeleton(self) -> Domain:
-        return self.inner.skeleton()
-
-    @property
-    def task_text(self) -> str:
-        return self.inner.task_text
-
-    def oracle_goal(self) -> OracleGoal:
-        return self.inner.oracle_goal()
-
-    def render(self) -> bytes | None:
-        return self.inner.render()
-
-    def ground_truth(self) -> GroundTruth:
-        return self.inner.ground_truth()
 
 
 @dataclass
