@@ -129,3 +129,20 @@ def _submit_demo(base: str, request: dict[str, Any]) -> None:
         return
     job = response.json()
     print(f"demo job submitted: {job['links']['self']}", flush=True)
+
+
+def start_api(
+    settings: Settings, host: str, port: int, env: dict[str, str] | None = None
+) -> subprocess.Popen[bytes]:
+    """The API alone (``psalmv serve --no-workers``) as a child process, logging to the
+    data dir: how the tests and benchmarks run docker-compose's topology locally."""
+    logs = settings.data_dir / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "app", "serve", "--host", host, "--port", str(port), "--no-workers"],
+        env={**os.environ, **(env or {})},
+        cwd=Path(__file__).resolve().parents[1],
+        stdout=(logs / "api.log").open("ab"),
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )

@@ -211,3 +211,12 @@ def test_run_bad_inputs_are_clear_errors(tmp_path: Path) -> None:
         )
         assert run.returncode == 2 and named in run.stderr, (option, run.stderr)
         assert "Traceback" not in run.stderr
+
+
+def test_worker_and_serve_refuse_bad_options_clearly(tmp_path: Path) -> None:
+    run = psalmv("worker", "--queues", "env,gpu")
+    assert run.returncode == 2 and "gpu" in run.stderr and "planner" in run.stderr
+    assert "Traceback" not in run.stderr
+    run = psalmv("serve", "--demo", tmp_path / "missing", "--no-workers")
+    assert run.returncode == 2 and "no such file" in run.stderr
+    assert "Traceback" not in run.stderr

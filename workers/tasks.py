@@ -9,6 +9,7 @@ import socket
 from typing import Any
 
 from celery.signals import worker_process_init, worker_ready
+from sqlalchemy.exc import SQLAlchemyError
 
 from app.db.engine import dispose_engines
 from app.induction.state import Phase
@@ -92,5 +93,11 @@ def _fresh_connections(**_: Any) -> None:
 @worker_ready.connect
 def _recover_stale_jobs(**_: Any) -> None:
     settings = get_settings()
-    count = schedule_recovery(settings.resolved_database_url, dispatcher, settings.stale_after_s)
+    try:
+        count = schedule_recovery(
+            settings.resolved_database_url, dispatcher, settings.stale_after_s
+        )
+    except SQLAlchemyError as exc:  # e.g. the schema is not migrated yet: work goes on
+        log.warning("no recovery check at start: %s", exc)
+        return
     log.info("recovery checks scheduled for %d active jobs", count)

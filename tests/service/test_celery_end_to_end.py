@@ -10,7 +10,6 @@ import os
 import signal
 import socket
 import subprocess
-import sys
 import time
 import warnings
 from collections.abc import Iterator
@@ -25,13 +24,12 @@ from app.db.engine import transaction
 from app.db.migrate import upgrade
 from app.db.models import StepRunRow
 from app.pddl.parser import parse_domain
-from app.serve import WORKER_GROUPS, start_workers, stop_workers
+from app.serve import WORKER_GROUPS, start_api, start_workers, stop_workers
 from app.settings import Settings
 from tests.servers import database, redis_broker
 from tests.service.test_api import job_body
 from tests.service.test_steps import in_process
 
-ROOT = Path(__file__).resolve().parents[2]
 TERMINAL = {"succeeded", "exhausted", "failed", "cancelled"}
 
 
@@ -102,14 +100,7 @@ def stack(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Stack]:
             warnings.simplefilter("ignore")
             upgrade(url)
         port = free_port()
-        api = subprocess.Popen(
-            [sys.executable, "-m", "app", "serve", "--port", str(port), "--no-workers"],
-            env={**os.environ, **env},
-            cwd=ROOT,
-            stdout=(tmp_path / "api.log").open("wb"),
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
+        api = start_api(settings, "127.0.0.1", port, env)
         running = Stack(settings, env, f"http://127.0.0.1:{port}", api)
         try:
             for name, _ in WORKER_GROUPS:
@@ -117,9 +108,7 @@ def stack(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Stack]:
             _wait_ready(running)
             yield running
         finally:
-            stop_workers(list(running.workers.values()))
-            os.killpg(api.pid, signal.SIGTERM)
-            api.wait(15)
+            stop_workers([*running.workers.values(), api])
 
 
 def _broker(kind: str, folder: Path) -> contextlib.AbstractContextManager[str]:
@@ -139,8 +128,7 @@ def _wait_ready(stack: Stack) -> None:
         if stack.api.poll() is not None:
             break
         time.sleep(0.2)
-    log = (stack.settings.data_dir / "api.log").read_text()
-    pytest.fail(f"the API did not get ready\n{log}\n{stack.logs()}")
+    pytest.fail(f"the API did not get ready\n{stack.logs()}")
 
 
 def step_runs(url: str, job_id: str) -> list[StepRunRow]:
