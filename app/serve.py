@@ -65,9 +65,21 @@ def start_workers(
                 env=environment,
                 cwd=Path(__file__).resolve().parents[1],
                 start_new_session=True,  # its own process group: stopped as one
+                preexec_fn=_die_with_parent,
             )
         )
     return workers
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: Linux sends it SIGTERM when the server process dies, even
+    by SIGKILL, so no worker outlives ``psalmv serve``."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        pr_set_pdeathsig = 1
+        libc.prctl(pr_set_pdeathsig, signal.SIGTERM)
 
 
 def stop_workers(workers: Sequence[subprocess.Popen[bytes]], timeout_s: float = 15.0) -> None:
@@ -105,11 +117,18 @@ def run_service(
         print(f"workers: {len(workers)} processes; logs in {settings.data_dir / 'logs'}")
     if demo is not None:
         threading.Thread(target=_submit_demo, args=(base, demo), daemon=True).start()
+    # uvicorn re-raises SIGTERM once it has shut down; as an exception it lets the workers
+    # be stopped below instead of killing this process first.
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         uvicorn.run(create_app(settings), host=host, port=port, log_level="warning")
     finally:
         stop_workers(workers)
     return 0
+
+
+def _terminate(signum: int, _frame: object) -> None:
+    raise SystemExit(0)
 
 
 def _submit_demo(base: str, request: dict[str, Any]) -> None:

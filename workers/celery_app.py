@@ -47,6 +47,9 @@ def create_celery(settings: Settings) -> Celery:
         task_serializer="json",
         accept_content=["json"],
         broker_transport_options=broker_options(settings),
+        broker_transport=(
+            "workers.filesystem_broker:Transport" if settings.uses_filesystem_broker else None
+        ),
         broker_connection_retry_on_startup=True,
         worker_hijack_root_logger=False,
         # The filesystem transport has no fanout for remote control in every kombu release.
