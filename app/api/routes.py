@@ -21,7 +21,7 @@ from app.api.views import (
     planner_view,
     step_view,
 )
-from app.db.engine import transaction
+from app.db.engine import reading
 from app.db.models import DomainVersionRow, ProblemVersionRow
 from app.db.repositories import (
     ACTIVE,
@@ -191,7 +191,7 @@ def list_jobs(
 ) -> dict[str, Any]:
     if status is not None and status not in STATUSES:
         raise invalid(["query", "status"], f"one of {', '.join(STATUSES)}", "enum")
-    with transaction(settings.resolved_database_url) as session:
+    with reading(settings.resolved_database_url) as session:
         try:
             if cursor:
                 decode_cursor(cursor)
@@ -253,7 +253,7 @@ def _require_job(session: Any, job_id: str) -> None:
 
 @router.get("/jobs/{job_id}/iterations")
 def list_iterations(job_id: str, settings: SettingsDep) -> dict[str, Any]:
-    with transaction(settings.resolved_database_url) as session:
+    with reading(settings.resolved_database_url) as session:
         _require_job(session, job_id)
         return {"items": [iteration_view(row) for row in Iterations(session).for_job(job_id)]}
 
@@ -263,7 +263,7 @@ def read_iteration(
     job_id: str, number: int, request: Request, settings: SettingsDep
 ) -> dict[str, Any]:
     link = f"{_base(request)}/api/v1/jobs/{job_id}"
-    with transaction(settings.resolved_database_url) as session:
+    with reading(settings.resolved_database_url) as session:
         _require_job(session, job_id)
         steps = StepRuns(session).for_job(job_id, number)
         if not steps:
@@ -296,7 +296,7 @@ def _version_text(
     version: int | None,
     what: str,
 ) -> Response:
-    with transaction(settings.resolved_database_url) as session:
+    with reading(settings.resolved_database_url) as session:
         _require_job(session, job_id)
         versions = Versions(session)
         row = (
@@ -332,7 +332,7 @@ def read_problem(
 @router.get("/jobs/{job_id}/versions")
 def list_versions(job_id: str, settings: SettingsDep) -> dict[str, Any]:
     """Every stored domain and problem version, without their text."""
-    with transaction(settings.resolved_database_url) as session:
+    with reading(settings.resolved_database_url) as session:
         _require_job(session, job_id)
         versions = Versions(session)
 
@@ -353,7 +353,7 @@ def list_versions(job_id: str, settings: SettingsDep) -> dict[str, Any]:
 
 @router.get("/jobs/{job_id}/belief")
 def read_belief(job_id: str, settings: SettingsDep) -> dict[str, Any]:
-    with transaction(settings.resolved_database_url) as session:
+    with reading(settings.resolved_database_url) as session:
         _require_job(session, job_id)
         row = Beliefs(session).latest(job_id)
         if row is None:
@@ -368,7 +368,7 @@ def read_belief(job_id: str, settings: SettingsDep) -> dict[str, Any]:
 
 @router.get("/jobs/{job_id}/observations/{observation_id}/image", response_class=Response)
 def read_image(job_id: str, observation_id: int, settings: SettingsDep) -> Response:
-    with transaction(settings.resolved_database_url) as session:
+    with reading(settings.resolved_database_url) as session:
         _require_job(session, job_id)
         row = Trajectories(session).observation(job_id, observation_id)
         if row is None:
@@ -392,7 +392,7 @@ def healthz() -> dict[str, str]:
 def readyz(settings: SettingsDep, dispatcher: DispatcherDep, response: Response) -> dict[str, Any]:
     checks: dict[str, str] = {}
     try:
-        with transaction(settings.resolved_database_url) as session:
+        with reading(settings.resolved_database_url) as session:
             session.execute(text("SELECT 1"))
         checks["database"] = "ok"
     except Exception as exc:  # readiness reports, it does not raise

@@ -1,7 +1,10 @@
-"""Engines and sessions. The caller owns the transaction: ``with transaction(url) as s``.
+"""Engines and sessions. The caller owns the transaction: ``with transaction(url) as s``
+to write, ``with reading(url) as s`` to only read.
 
 SQLite is set up for several processes (API and workers) writing one file: WAL journal, a
-busy timeout instead of immediate "database is locked" errors, and foreign keys on.
+busy timeout instead of immediate "database is locked" errors, and foreign keys on. Writing
+transactions take the write lock when they begin; reading ones do not, so under WAL readers
+never wait for writers or for each other.
 """
 
 from __future__ import annotations
@@ -16,17 +19,22 @@ from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
 
-_ENGINES: dict[str, Engine] = {}
+_ENGINES: dict[tuple[str, bool], Engine] = {}
 
 
-def engine_for(url: str) -> Engine:
-    """One engine per URL and process."""
-    if url not in _ENGINES:
-        _ENGINES[url] = _create(url)
-    return _ENGINES[url]
+def engine_for(url: str, *, read_only: bool = False) -> Engine:
+    """One engine per URL and process (two for SQLite: writing and reading)."""
+    key = (url, read_only and _is_sqlite(url))
+    if key not in _ENGINES:
+        _ENGINES[key] = _create(url, key[1])
+    return _ENGINES[key]
 
 
-def _create(url: str) -> Engine:
+def _is_sqlite(url: str) -> bool:
+    return make_url(url).get_backend_name() == "sqlite"
+
+
+def _create(url: str, read_only: bool) -> Engine:
     parsed = make_url(url)
     if parsed.get_backend_name() == "sqlite":
         if parsed.database and parsed.database != ":memory:":
@@ -34,8 +42,9 @@ def _create(url: str) -> Engine:
         engine = create_engine(url, connect_args={"timeout": 30})
         event.listen(engine, "connect", _sqlite_pragmas)
         # pysqlite's own BEGIN handling defers locks until the first write, so a reader that
-        # later writes can deadlock; issue BEGIN IMMEDIATE ourselves (SQLAlchemy's recipe).
-        event.listen(engine, "begin", lambda conn: conn.exec_driver_sql("BEGIN IMMEDIATE"))
+        # later writes can deadlock; writers issue BEGIN IMMEDIATE (SQLAlchemy's recipe).
+        begin = "BEGIN" if read_only else "BEGIN IMMEDIATE"
+        event.listen(engine, "begin", lambda conn: conn.exec_driver_sql(begin))
         return engine
     if parsed.drivername == "postgresql":
         url = parsed.set(drivername="postgresql+psycopg").render_as_string(hide_password=False)
@@ -52,15 +61,23 @@ def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
     cursor.close()
 
 
-@lru_cache(maxsize=8)
-def _sessions(url: str) -> sessionmaker[Session]:
-    return sessionmaker(engine_for(url), expire_on_commit=False)
+@lru_cache(maxsize=16)
+def _sessions(url: str, read_only: bool) -> sessionmaker[Session]:
+    return sessionmaker(engine_for(url, read_only=read_only), expire_on_commit=False)
 
 
 @contextmanager
 def transaction(url: str) -> Iterator[Session]:
     """One unit of work: committed when the block ends, rolled back if it raises."""
-    with _sessions(url).begin() as session:
+    with _sessions(url, False).begin() as session:
+        yield session
+
+
+@contextmanager
+def reading(url: str) -> Iterator[Session]:
+    """A transaction that only reads (one consistent snapshot); never commits anything.
+    Closing the session ends it (and leaves the rows read usable, unlike a rollback)."""
+    with _sessions(url, True)() as session:
         yield session
 
 
@@ -70,7 +87,3 @@ def dispose_engines() -> None:
         engine.dispose()
     _ENGINES.clear()
     _sessions.cache_clear()
-
-
-def database_url_backend(url: str) -> str:
-    return make_url(url).get_backend_name()

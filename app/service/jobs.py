@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import Any
 
-from app.db.engine import transaction
+from app.db.engine import reading, transaction
 from app.db.models import JobRow, utcnow
 from app.db.repositories import ACTIVE, Jobs
 from app.envs import make_environment
@@ -74,7 +74,7 @@ def create_job(url: str, spec: JobSpec, dispatcher: Dispatcher) -> JobRow:
 
 
 def get_job(url: str, job_id: str) -> JobRow:
-    with transaction(url) as session:
+    with reading(url) as session:
         job = Jobs(session).get(job_id)
         if job is None:
             raise JobNotFoundError(job_id)
