@@ -218,6 +218,14 @@ def run_command(
     no_problem_check: bool = False,
     no_hard_evidence: bool = False,
     observability: Annotated[str | None, typer.Option(help="full or masked.")] = None,
+    llm_base_url: Annotated[
+        str | None, typer.Option(help="OpenAI-compatible server, e.g. http://host:8000/v1.")
+    ] = None,
+    llm_model: Annotated[str | None, typer.Option(help="Model name the server knows.")] = None,
+    llm_api_key_env: Annotated[
+        str, typer.Option(help="Variable holding the API key (the key is never printed).")
+    ] = "OPENAI_API_KEY",
+    llm_temperature: float = 0.0,
     as_json: JsonOption = False,
     out: Annotated[Path | None, typer.Option(help="Write domain, problem, plan, trace.")] = None,
 ) -> None:
@@ -244,7 +252,17 @@ def run_command(
             problem_check=not no_problem_check,
             hard_evidence=not no_hard_evidence,
         )
-        request = RunRequest(env=env, options=options, proposer=proposer, config=config)
+        llm = None
+        if llm_base_url or llm_model:
+            from app.llm.client import LLMConfig
+
+            llm = LLMConfig(
+                base_url=llm_base_url or LLMConfig.base_url,
+                model=llm_model or LLMConfig.model,
+                api_key_env=llm_api_key_env,
+                temperature=llm_temperature,
+            )
+        request = RunRequest(env=env, options=options, proposer=proposer, config=config, llm=llm)
         prepared = prepare_run(request, out)
     # Outside the input-error guard: a failure from here on is ours, not the user's input.
     summary = execute_run(prepared, progress=None if as_json else typer.echo)

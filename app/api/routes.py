@@ -39,6 +39,7 @@ from app.db.repositories import (
 from app.envs.base import EnvSpecError
 from app.induction.backends import UnknownProposerError
 from app.induction.state import LoopConfig
+from app.llm.client import LLMConfig, LLMConfigError
 from app.pddl.errors import PDDLError
 from app.service.dispatch import Dispatcher
 from app.service.jobs import (
@@ -163,7 +164,8 @@ def _spec(body: JobRequest, settings: Settings) -> JobSpec:
             )
         chosen[name] = value
     config = LoopConfig(seed=body.seed, **chosen, **body.ablations.model_dump())
-    return JobSpec(body.env.name, body.env.options, body.proposer, config)
+    llm = LLMConfig(**body.llm.model_dump()) if body.llm else None
+    return JobSpec(body.env.name, body.env.options, body.proposer, config, llm)
 
 
 def _create(settings: Settings, spec: JobSpec, dispatcher: Dispatcher) -> Any:
@@ -177,6 +179,8 @@ def _create(settings: Settings, spec: JobSpec, dispatcher: Dispatcher) -> Any:
             raise invalid(["body", "env"], str(exc), "env_spec") from None
         except UnknownProposerError as exc:
             raise invalid(["body", "proposer"], str(exc), "value_error") from None
+        except LLMConfigError as exc:
+            raise invalid(["body", "llm"], str(exc), "value_error") from None
         except ValueError as exc:
             raise invalid(["body", "budget"], str(exc), "value_error") from None
 

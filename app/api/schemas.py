@@ -30,9 +30,23 @@ class Ablations(_Strict):
     hard_evidence: bool = True
 
 
+class LLMRequest(_Strict):
+    """Which model the llm and hybrid proposers ask. The API key stays on the workers, in
+    the environment variable ``api_key_env`` names; it is never sent or stored."""
+
+    base_url: str = Field(min_length=8, max_length=500, pattern=r"^https?://")
+    model: str = Field(min_length=1, max_length=200)
+    api_key_env: str = Field("OPENAI_API_KEY", pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")
+    temperature: float = Field(0.0, ge=0, le=2)
+    max_tokens: int = Field(2048, ge=1, le=200_000)
+    timeout_s: float = Field(60.0, gt=0, le=600)
+    models: dict[str, str] = Field(default_factory=dict)  # per-module model override
+
+
 class JobRequest(_Strict):
     env: EnvRequest
     proposer: str = "symbolic"
+    llm: LLMRequest | None = None
     seed: int = Field(0, ge=0, lt=2**31)
     budget: Budget = Field(default_factory=Budget)
     ablations: Ablations = Field(default_factory=Ablations)

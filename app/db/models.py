@@ -44,6 +44,7 @@ class JobRow(Base):
     env_name: Mapped[str] = mapped_column(String(64))
     env_options: Mapped[dict[str, Any]]
     proposer: Mapped[str] = mapped_column(String(32))
+    llm: Mapped[dict[str, Any] | None] = mapped_column(JSON)  # LLMConfig; never a key
     seed: Mapped[int] = mapped_column(Integer)
     config: Mapped[dict[str, Any]]  # LoopConfig.to_json()
     phase: Mapped[str] = mapped_column(String(16))

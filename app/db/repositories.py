@@ -394,6 +394,53 @@ class LLMCalls:
     def __init__(self, session: Session) -> None:
         self.session = session
 
+    def add(self, job_id: str, step_run_id: int | None, call: dict[str, Any]) -> None:
+        self.session.add(
+            LLMCallRow(
+                job_id=job_id,
+                step_run_id=step_run_id,
+                module=call["module"],
+                model=call["model"],
+                template_hash=call["template_hash"],
+                cache_key=call["cache_key"],
+                prompt=call["messages"],
+                response=call["response"],
+                tokens_in=call["tokens_in"],
+                tokens_out=call["tokens_out"],
+                latency_s=call["latency_s"],
+                cache_hit=call["cache_hit"],
+            )
+        )
+
+    def response_for(self, cache_key: str) -> str | None:
+        """A stored answer to exactly this call (any job's): a resumed or repeated job
+        does not pay twice."""
+        return self.session.scalars(
+            select(LLMCallRow.response)
+            .where(LLMCallRow.cache_key == cache_key, LLMCallRow.cache_hit.is_(False))
+            .limit(1)
+        ).first()
+
+    def totals(self, job_id: str) -> dict[str, Any]:
+        row = self.session.execute(
+            select(
+                func.count(),
+                func.coalesce(func.sum(LLMCallRow.tokens_in), 0),
+                func.coalesce(func.sum(LLMCallRow.tokens_out), 0),
+                func.coalesce(func.sum(LLMCallRow.latency_s), 0.0),
+            ).where(LLMCallRow.job_id == job_id)
+        ).one()
+        hits = self.session.scalar(
+            select(func.count()).where(LLMCallRow.job_id == job_id, LLMCallRow.cache_hit)
+        )
+        return {
+            "llm_calls": int(row[0]),
+            "llm_cache_hits": int(hits or 0),
+            "tokens_in": int(row[1]),
+            "tokens_out": int(row[2]),
+            "llm_latency_s": round(float(row[3]), 3),
+        }
+
     def count(self, job_id: str) -> int:
         return (
             self.session.scalar(

@@ -10,10 +10,11 @@ from typing import Any
 
 from app.envs import make_environment
 from app.envs.base import Environment
-from app.induction.backends import PROPOSERS, UnknownProposerError
+from app.induction.backends import check_proposer
 from app.induction.loop import Record, World, believed_domain
 from app.induction.runner import InductionResult, evaluate, induce
 from app.induction.state import LoopConfig, LoopState, Phase
+from app.llm.client import LLMConfig
 from app.pddl.model import Plan
 from app.pddl.writer import write_domain, write_plan, write_problem
 
@@ -24,6 +25,7 @@ class RunRequest:
     options: dict[str, object] = field(default_factory=dict)
     proposer: str = "symbolic"
     config: LoopConfig = field(default_factory=LoopConfig)
+    llm: LLMConfig | None = None
 
 
 @dataclass(frozen=True)
@@ -34,15 +36,14 @@ class PreparedRun:
     config: LoopConfig
     proposer: str
     out: Path | None
+    llm: LLMConfig | None = None
 
 
 def prepare_run(request: RunRequest, out: Path | None = None) -> PreparedRun:
     """Everything that can be wrong with the input fails here, before any step is taken."""
     config = request.config.checked()
-    if request.proposer not in PROPOSERS:
-        raise UnknownProposerError(
-            f"unknown proposer {request.proposer!r}; available: {', '.join(PROPOSERS)}"
-        )
+    check_proposer(request.proposer, request.llm)
+    llm = request.llm.checked() if request.llm else None
     env = make_environment(request.env, request.options)
     if out is not None:
         try:
@@ -52,7 +53,7 @@ def prepare_run(request: RunRequest, out: Path | None = None) -> PreparedRun:
             probe.unlink()
         except OSError as exc:
             raise ValueError(f"--out {out}: cannot write there ({exc.strerror})") from None
-    return PreparedRun(env, config, request.proposer, out)
+    return PreparedRun(env, config, request.proposer, out, llm)
 
 
 def execute_run(
@@ -60,7 +61,9 @@ def execute_run(
 ) -> dict[str, Any]:
     env = prepared.env
     reporter = _Progress(env, progress) if progress else None
-    result = induce(env, prepared.config, proposer=prepared.proposer, on_step=reporter)
+    result = induce(
+        env, prepared.config, proposer=prepared.proposer, llm=prepared.llm, on_step=reporter
+    )
     summary = result.summary()
     if prepared.out is not None:
         write_outputs(prepared.out, result, summary)

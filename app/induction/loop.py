@@ -26,6 +26,7 @@ from app.induction.lifting import Literal
 from app.induction.modules import (
     ErrorPredictor,
     GoalGenerator,
+    ModuleError,
     ProblemChecker,
     ProblemInitializer,
     SamplingContext,
@@ -35,6 +36,7 @@ from app.induction.modules import (
 )
 from app.induction.state import LoopConfig, LoopState, Phase, Status
 from app.induction.symbolic.semantics import SemanticsProposal
+from app.llm.calls import LLMCaller
 from app.pddl.grounding import universe
 from app.pddl.model import TRUE, Atom, Domain, GroundAction, Problem
 from app.pddl.simulator import Simulator, SimulatorError
@@ -57,6 +59,7 @@ class World:
     error_predictor: ErrorPredictor
     semantics: SemanticsGenerator
     cache: dict[tuple[int, object], SemanticsProposal] = field(default_factory=dict)
+    caller: LLMCaller | None = None  # the LLM backends' calls, for the record and the costs
 
 
 Record = dict[str, Any]
@@ -72,7 +75,12 @@ def advance(state: LoopState, world: World) -> tuple[LoopState, Record]:
         return state, {"phase": "done"}
     started = time.monotonic()
     step = _STEPS[state.phase]
-    new_state, record = step(state, world)
+    try:
+        new_state, record = step(state, world)
+    except ModuleError as exc:
+        # A module that cannot do its part ends the run with its reason, not a crash.
+        message = f"{state.phase} step: {exc}"
+        new_state, record = _finish(state, Status.FAILED, message), {"failed": str(exc)}
     elapsed = time.monotonic() - started
     record = {"phase": str(state.phase), "iteration": state.iteration, **record}
     new_state = new_state.evolve(wall_s=state.wall_s + elapsed, records=(*state.records, record))
@@ -360,6 +368,8 @@ def _update(state: LoopState, world: World) -> tuple[LoopState, Record]:
         "learned_actions": sorted(proposal.actions),
         "ruled_out": ruled,
         "unexplained_failures": sum(h.unexplained_failures for h in proposal.hypotheses.values()),
+        # LLM proposals: why nothing was proposed, and what the hybrid filter dropped.
+        **{k: getattr(proposal, k) for k in ("note", "dropped") if getattr(proposal, k, None)},
     }
     new = state.evolve(phase=next_phase, belief=belief)
     if next_phase is Phase.DONE:

@@ -17,6 +17,11 @@ from app.induction.symbolic.semantics import SemanticsProposal
 from app.pddl.model import Atom, Domain, Formula, GroundAction, Problem
 
 
+class ModuleError(Exception):
+    """A module could not do its part (an LLM that cannot be reached or whose answers stay
+    unusable): the loop ends the run as failed with this message instead of crashing."""
+
+
 @dataclass(frozen=True)
 class Goal:
     formula: Formula

@@ -7,7 +7,7 @@ oracle goal. ``evaluate`` reads the environment's ground truth afterwards, for t
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from app.envs.base import Environment
@@ -15,8 +15,10 @@ from app.induction.backends import build_world
 from app.induction.loop import Record, World, believed_domain, proposal_of, run, start
 from app.induction.state import LoopConfig, LoopState, Status
 from app.induction.symbolic.semantics import never_seen_false
+from app.llm.calls import totals
+from app.llm.client import LLMConfig
 from app.metrics import F1Report, f1_score
-from app.pddl.model import Domain, GroundAction, Problem
+from app.pddl.model import TRUE, Domain, GroundAction, Problem
 from app.pddl.writer import write_domain, write_problem
 
 
@@ -28,6 +30,7 @@ class InductionResult:
     plan: tuple[GroundAction, ...]  # the actions that took the initial state to the goal
     f1: F1Report | None  # against the ground truth, where the environment has one
     never_seen_false: dict[str, list[str]]  # preconditions no observation could rule out
+    llm: dict[str, Any] = field(default_factory=lambda: totals(()))  # calls, tokens, latency
 
     @property
     def goal_reached(self) -> bool:
@@ -48,7 +51,8 @@ class InductionResult:
             "domain_pddl": write_domain(self.domain),
             "problem_pddl": write_problem(self.problem),
             "wall_s": round(s.wall_s, 3),
-            "llm_calls": 0,
+            **{k: v for k, v in self.llm.items() if k != "by_module"},
+            "llm_by_module": self.llm["by_module"],
             "message": s.message,
             "goal_source": s.goal.source if s.goal else None,
             "never_seen_false": self.never_seen_false,
@@ -60,26 +64,32 @@ def induce(
     config: LoopConfig,
     *,
     proposer: str = "symbolic",
+    llm: LLMConfig | None = None,
     on_step: Callable[[LoopState, Record, World], None] | None = None,
 ) -> InductionResult:
-    world = build_world(env, config, proposer)
+    world = build_world(env, config, proposer, llm)
     callback = (lambda state, record: on_step(state, record, world)) if on_step else None
     state = run(start(config), world, callback)
     return summarise(state, world, env)
 
 
 def summarise(state: LoopState, world: World, env: Environment) -> InductionResult:
-    domain = believed_domain(state, world)
-    assert state.problem is not None
+    started = state.belief is not None and state.problem is not None
+    # A run that failed in its first step (say, no usable goal) has learned nothing.
+    domain = believed_domain(state, world) if started else world.skeleton
+    problem = state.problem or Problem("inferred", world.skeleton.name, (), frozenset(), TRUE)
     return InductionResult(
         state=state,
         domain=domain,
-        problem=state.problem,
+        problem=problem,
         plan=successful_since_reset(state),
         f1=evaluate(env, domain),
         never_seen_false=never_seen_false(
             world.skeleton, proposal_of(state, world), state.transitions
-        ),
+        )
+        if started
+        else {},
+        llm=totals(world.caller.calls if world.caller else ()),
     )
 
 

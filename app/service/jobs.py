@@ -16,8 +16,9 @@ from app.db.engine import reading, transaction
 from app.db.models import JobRow, utcnow
 from app.db.repositories import ACTIVE, Jobs
 from app.envs import make_environment
-from app.induction.backends import PROPOSERS, UnknownProposerError
+from app.induction.backends import check_proposer
 from app.induction.state import LoopConfig, Phase
+from app.llm.client import LLMConfig
 from app.service.dispatch import Dispatcher, StepMessage
 
 
@@ -35,15 +36,15 @@ class JobSpec:
     env_options: dict[str, Any] = field(default_factory=dict)
     proposer: str = "symbolic"
     config: LoopConfig = field(default_factory=LoopConfig)
+    llm: LLMConfig | None = None
 
     def checked(self) -> JobSpec:
         """This spec, if a run can be built from it; else the environment's, the proposer's
         or the budget's own error (EnvSpecError, PDDLError, UnknownProposerError, ValueError)."""
         self.config.checked()
-        if self.proposer not in PROPOSERS:
-            raise UnknownProposerError(
-                f"unknown proposer {self.proposer!r}; available: {', '.join(PROPOSERS)}"
-            )
+        check_proposer(self.proposer, self.llm)
+        if self.llm is not None:
+            self.llm.checked()
         make_environment(self.env_name, self.env_options)
         return self
 
@@ -59,6 +60,7 @@ def create_job(url: str, spec: JobSpec, dispatcher: Dispatcher) -> JobRow:
                 env_name=spec.env_name,
                 env_options=spec.env_options,
                 proposer=spec.proposer,
+                llm=spec.llm.to_json() if spec.llm else None,
                 seed=spec.config.seed,
                 config=spec.config.to_json(),
                 phase=str(Phase.INIT),

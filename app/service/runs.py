@@ -20,6 +20,8 @@ from app.induction.backends import build_world
 from app.induction.evidence import Transition
 from app.induction.loop import World, replay_environment
 from app.induction.state import LoopConfig, LoopState, Phase
+from app.llm.calls import CallCache
+from app.llm.client import LLMConfig
 from app.pddl.model import Domain, GroundAction
 
 CACHE_SIZE = 8
@@ -79,11 +81,13 @@ class RunCache:
         options: dict[str, Any],
         proposer: str,
         config: LoopConfig,
+        llm: LLMConfig | None = None,
+        cache: CallCache | None = None,
     ) -> Run:
         run = self._runs.get(job_id)
         if run is None:
             env = RecordingEnvironment(make_environment(env_name, options))
-            run = Run(world=build_world(env, config, proposer), env=env)
+            run = Run(world=build_world(env, config, proposer, llm, cache), env=env)
             self._runs[job_id] = run
             while len(self._runs) > self.size:
                 self._runs.popitem(last=False)

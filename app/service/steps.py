@@ -22,6 +22,7 @@ from app.db.repositories import (
     Beliefs,
     Iterations,
     Jobs,
+    LLMCalls,
     LoopStates,
     PlannerRuns,
     StepRuns,
@@ -32,9 +33,11 @@ from app.induction.evidence import Transition
 from app.induction.loop import Record, advance, believed_domain, start
 from app.induction.runner import evaluate, summarise
 from app.induction.state import LoopConfig, LoopState, Phase, Status
+from app.llm.client import LLMConfig
 from app.metrics import F1Report
 from app.pddl.writer import write_domain, write_problem
 from app.service.dispatch import StepMessage
+from app.service.llm_cache import StoredCallCache
 from app.service.runs import (
     Run,
     RunCache,
@@ -69,7 +72,16 @@ def run_step(url: str, message: StepMessage, cache: RunCache, worker: str) -> St
         job = verdict
         proposer = job.proposer
         config = LoopConfig.from_json(job.config)
-        run = cache.get(job.id, job.env_name, job.env_options, job.proposer, config)
+        llm = LLMConfig.from_json(job.llm) if job.llm else None
+        run = cache.get(
+            job.id,
+            job.env_name,
+            job.env_options,
+            job.proposer,
+            config,
+            llm,
+            StoredCallCache(url) if llm else None,
+        )
         state = _load(session, job, run, config)
         died = StepRuns(session).get(job.id, message.seq)
         crashed_before = died is not None and died.status == "running"
@@ -102,7 +114,7 @@ def run_step(url: str, message: StepMessage, cache: RunCache, worker: str) -> St
         else:
             new_state, record = advance(state, run.world)
     except Exception as exc:  # the step's own failure: recorded on the job, never raised
-        cache.drop(message.job_id)
+        cache.drop(message.job_id)  # (its LLM calls are lost with it; the cache is not)
         _record_failure(url, message, step_id, exc)
         return StepOutcome(None, f"failed: {type(exc).__name__}: {exc}")
 
@@ -179,10 +191,12 @@ def _commit(
         "metrics": _metrics(after, report, session, job_id),
     }
     if phase is Phase.DONE:
+        llm_totals = LLMCalls(session).totals(job_id)
+        record = {**record, **llm_totals}
         values.update(
             status=str(after.status),
             finished_at=utcnow(),
-            metrics={**values["metrics"], **_summary_metrics(record)},
+            metrics={**values["metrics"], **_summary_metrics(record), **llm_totals},
             result={k: v for k, v in record.items() if k not in ("domain_pddl", "problem_pddl")},
         )
     if not Jobs(session).advance(job_id, message.seq, message.epoch, **values):
@@ -192,6 +206,9 @@ def _commit(
     assert step is not None
     step.status, step.output, step.finished_at = "succeeded", record, utcnow()
     _store_trajectory(session, job_id, step_id, run, before, after)
+    if run.world.caller is not None:
+        for call in run.world.caller.drain():
+            LLMCalls(session).add(job_id, step_id, call.to_json())
     _store_artifacts(session, job_id, step_id, run, phase, before, after, record, f1)
 
 

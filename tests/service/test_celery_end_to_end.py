@@ -214,3 +214,19 @@ def test_workers_killed_mid_step_lose_nothing_and_do_nothing_twice(stack: Stack)
         )
     assert epoch >= 1, "the restarted worker should have resumed the stale job"
     assert sorted(indices) == list(range(len(indices))) and len(indices) == job["metrics"]["nes"]  # type: ignore[index]
+
+
+def test_an_llm_job_runs_through_the_llm_queue(stack: Stack) -> None:
+    from tests.llm.fake_llm import serve
+    from tests.llm.test_llm_loop import perfect
+
+    with serve(perfect()) as fake:
+        body = job_body(proposer="llm", llm={"base_url": fake.url, "model": "double"})
+        job_id = httpx.post(f"{stack.base}/api/v1/jobs", json=body, timeout=30).json()["id"]
+        job = stack.wait_for(job_id)
+    assert job["status"] == "succeeded", stack.logs()
+    assert job["metrics"]["f1"] == 1.0  # type: ignore[index]
+    runs = step_runs(stack.url, job_id)
+    default_worker = {r.worker for r in runs if r.kind == "check"}
+    # LLM-calling steps went to queue llm, which the default worker group serves.
+    assert {r.worker for r in runs if r.kind == "sample"} == default_worker

@@ -1,0 +1,1 @@
+"""LLM backends' plumbing: the chat-completions client, prompts, output extraction, calls."""
