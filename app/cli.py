@@ -18,6 +18,7 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
+from app.llm.retrieval import RetrievalUnavailableError
 from app.metrics import f1_score
 from app.pddl.errors import PDDLError
 from app.pddl.model import Domain, Plan, Problem
@@ -48,7 +49,13 @@ def _user_errors() -> Iterator[None]:
         warnings.simplefilter("always")
         try:
             yield
-        except (InputError, PDDLError, PlannerUnavailableError, ValueError) as exc:
+        except (
+            InputError,
+            PDDLError,
+            PlannerUnavailableError,
+            RetrievalUnavailableError,
+            ValueError,
+        ) as exc:
             _print_warnings(caught)
             typer.echo(f"error: {exc}", err=True)
             raise typer.Exit(2) from None
@@ -226,6 +233,14 @@ def run_command(
         str, typer.Option(help="Variable holding the API key (the key is never printed).")
     ] = "OPENAI_API_KEY",
     llm_temperature: float = 0.0,
+    llm_module_model: Annotated[
+        list[str] | None,
+        typer.Option("--llm-module-model", help="A module's own model: module=model."),
+    ] = None,
+    goal_examples: Annotated[
+        Path | None,
+        typer.Option(help="JSON (lines) of {instruction, goal}: retrieved into the goal prompt."),
+    ] = None,
     as_json: JsonOption = False,
     out: Annotated[Path | None, typer.Option(help="Write domain, problem, plan, trace.")] = None,
 ) -> None:
@@ -256,13 +271,27 @@ def run_command(
         if llm_base_url or llm_model:
             from app.llm.client import LLMConfig
 
+            models = {}
+            for pair in llm_module_model or []:
+                module, sep, model = pair.partition("=")
+                if not sep or not module or not model:
+                    raise InputError(f"--llm-module-model takes module=model, got {pair!r}")
+                models[module.strip()] = model.strip()
             llm = LLMConfig(
                 base_url=llm_base_url or LLMConfig.base_url,
                 model=llm_model or LLMConfig.model,
                 api_key_env=llm_api_key_env,
                 temperature=llm_temperature,
+                models=models,
             )
-        request = RunRequest(env=env, options=options, proposer=proposer, config=config, llm=llm)
+        request = RunRequest(
+            env=env,
+            options=options,
+            proposer=proposer,
+            config=config,
+            llm=llm,
+            goal_examples=goal_examples,
+        )
         prepared = prepare_run(request, out)
     # Outside the input-error guard: a failure from here on is ours, not the user's input.
     summary = execute_run(prepared, progress=None if as_json else typer.echo)

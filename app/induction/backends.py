@@ -7,6 +7,8 @@ symbolic learner's evidence (and its hard evidence applied to the belief).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 from app.envs.base import Environment
 from app.induction.loop import World
 from app.induction.state import LoopConfig
@@ -17,8 +19,10 @@ from app.induction.symbolic.sampler import SymbolicSampler
 from app.induction.symbolic.semantics import SymbolicSemantics
 from app.llm.calls import CallCache, LLMCaller
 from app.llm.client import ChatClient, LLMConfig
+from app.llm.retrieval import Example
 
 PROPOSERS = ("symbolic", "llm", "hybrid")
+Examples = Callable[[str], Sequence[Example]]  # task text -> (instruction, goal) examples
 
 
 class UnknownProposerError(ValueError):
@@ -43,6 +47,7 @@ def build_world(
     proposer: str = "symbolic",
     llm: LLMConfig | None = None,
     cache: CallCache | None = None,
+    goal_examples: Examples | None = None,
 ) -> World:
     check_proposer(proposer, llm)
     skeleton = env.skeleton()
@@ -68,7 +73,7 @@ def build_world(
         env=env,
         skeleton=skeleton,
         problem_init=LLMProblemInit(caller, env.task_text),
-        goal_generator=LLMGoalGenerator(caller),
+        goal_generator=LLMGoalGenerator(caller, goal_examples),
         sampler=LLMSampler(caller),
         checker=LLMProblemChecker(caller, skeleton),
         error_predictor=LLMErrorPredictor(caller, skeleton),

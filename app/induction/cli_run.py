@@ -10,11 +10,12 @@ from typing import Any
 
 from app.envs import make_environment
 from app.envs.base import Environment
-from app.induction.backends import check_proposer
+from app.induction.backends import Examples, check_proposer
 from app.induction.loop import Record, World, believed_domain
 from app.induction.runner import InductionResult, evaluate, induce
 from app.induction.state import LoopConfig, LoopState, Phase
 from app.llm.client import LLMConfig
+from app.llm.retrieval import GoalRetriever, load_examples
 from app.pddl.model import Plan
 from app.pddl.writer import write_domain, write_plan, write_problem
 
@@ -26,6 +27,7 @@ class RunRequest:
     proposer: str = "symbolic"
     config: LoopConfig = field(default_factory=LoopConfig)
     llm: LLMConfig | None = None
+    goal_examples: Path | None = None  # (instruction, goal) pairs for retrieval
 
 
 @dataclass(frozen=True)
@@ -37,6 +39,7 @@ class PreparedRun:
     proposer: str
     out: Path | None
     llm: LLMConfig | None = None
+    goal_examples: Examples | None = None
 
 
 def prepare_run(request: RunRequest, out: Path | None = None) -> PreparedRun:
@@ -44,6 +47,15 @@ def prepare_run(request: RunRequest, out: Path | None = None) -> PreparedRun:
     config = request.config.checked()
     check_proposer(request.proposer, request.llm)
     llm = request.llm.checked() if request.llm else None
+    retriever = None
+    if request.goal_examples is not None:
+        if llm is None:
+            raise ValueError("--goal-examples is for the llm and hybrid proposers")
+        try:
+            examples = load_examples(request.goal_examples)
+        except OSError as exc:
+            raise ValueError(f"--goal-examples {request.goal_examples}: {exc.strerror}") from None
+        retriever = GoalRetriever(examples)
     env = make_environment(request.env, request.options)
     if out is not None:
         try:
@@ -53,7 +65,7 @@ def prepare_run(request: RunRequest, out: Path | None = None) -> PreparedRun:
             probe.unlink()
         except OSError as exc:
             raise ValueError(f"--out {out}: cannot write there ({exc.strerror})") from None
-    return PreparedRun(env, config, request.proposer, out, llm)
+    return PreparedRun(env, config, request.proposer, out, llm, retriever)
 
 
 def execute_run(
@@ -62,7 +74,12 @@ def execute_run(
     env = prepared.env
     reporter = _Progress(env, progress) if progress else None
     result = induce(
-        env, prepared.config, proposer=prepared.proposer, llm=prepared.llm, on_step=reporter
+        env,
+        prepared.config,
+        proposer=prepared.proposer,
+        llm=prepared.llm,
+        goal_examples=prepared.goal_examples,
+        on_step=reporter,
     )
     summary = result.summary()
     if prepared.out is not None:

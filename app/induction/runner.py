@@ -11,7 +11,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from app.envs.base import Environment
-from app.induction.backends import build_world
+from app.induction.backends import Examples, build_world
 from app.induction.loop import Record, World, believed_domain, proposal_of, run, start
 from app.induction.state import LoopConfig, LoopState, Status
 from app.induction.symbolic.semantics import never_seen_false
@@ -65,9 +65,10 @@ def induce(
     *,
     proposer: str = "symbolic",
     llm: LLMConfig | None = None,
+    goal_examples: Examples | None = None,
     on_step: Callable[[LoopState, Record, World], None] | None = None,
 ) -> InductionResult:
-    world = build_world(env, config, proposer, llm)
+    world = build_world(env, config, proposer, llm, goal_examples=goal_examples)
     callback = (lambda state, record: on_step(state, record, world)) if on_step else None
     state = run(start(config), world, callback)
     return summarise(state, world, env)
