@@ -73,7 +73,13 @@ def _parse(parse: Callable[[str], T], reply: str) -> T:
         raise UnusableAnswer("the answer was empty")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a repaired fragment is still a usable one
-        return parse(reply)
+        try:
+            return parse(reply)
+        except (PDDLError, UnusableAnswer):
+            raise
+        except (ValueError, KeyError, TypeError, RecursionError) as exc:
+            # Whatever the model wrote, it must not crash the worker.
+            raise UnusableAnswer(f"{type(exc).__name__}: {exc}") from None
 
 
 def _describe(exc: Exception) -> str:

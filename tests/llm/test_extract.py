@@ -118,3 +118,12 @@ def test_the_hybrid_filter_drops_what_the_evidence_contradicts() -> None:
     assert dropped == 2  # (holding ?x) was false before the success; (on ?x ?x) never seen
     assert effect(kept.effect) == "(and (holding ?x) (not (clear ?x)))"
     assert formula(kept.precondition) == "(and (clear ?x))"
+
+
+def test_nothing_the_model_writes_crashes_the_caller() -> None:
+    prompt = render("goal_generation", skeleton="(define (domain d))", task="t", examples=[])
+    deep = "```pddl\n" + "(and " * 5000 + ")" * 5000 + "\n```"
+    with serve(Sequence(Reply(deep), Reply("```json\n[1, 2]\n```"))) as fake:
+        caller = LLMCaller(ChatClient(LLMConfig(base_url=fake.url, model="m")))
+        with pytest.raises(LLMOutputError):
+            ask_and_parse(caller, prompt, lambda r: parse_formula(fenced(r)))
