@@ -127,3 +127,41 @@ def test_nothing_the_model_writes_crashes_the_caller() -> None:
         caller = LLMCaller(ChatClient(LLMConfig(base_url=fake.url, model="m")))
         with pytest.raises(LLMOutputError):
             ask_and_parse(caller, prompt, lambda r: parse_formula(fenced(r)))
+
+
+BRIEFCASE = parse_domain((BENCHMARKS / "briefcaseworld" / "domain.pddl").read_text())
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        (
+            "(:action take-out :parameters (?x - location) :precondition (in ?x) :effect (and))",
+            "parameter 1 .* typed location; the domain says portable",
+        ),
+        (
+            "(:action put-in :parameters (?x - portable ?l - location) "
+            ":precondition (at ?l ?x) :effect (in ?x))",
+            "is a location, but at takes a portable there",
+        ),
+    ],
+)
+def test_types_are_checked_in_typed_domains(text: str, words: str) -> None:
+    with pytest.raises(UnusableAnswer, match=words):
+        fit_action(parse_action(text), BRIEFCASE)
+    good = (
+        "(:action take-out :parameters (?x - portable) :precondition (in ?x) :effect (not (in ?x)))"
+    )
+    assert fit_action(parse_action(good), BRIEFCASE).name == "take-out"
+
+
+def test_plan_steps_are_checked_against_the_objects_and_their_types() -> None:
+    from app.induction.llm.fit import fit_ground_action
+    from app.pddl.model import GroundAction
+
+    objects = {"home": ("location",), "office": ("location",), "paper": ("portable",)}
+    fit_ground_action(GroundAction("put-in", ("paper", "home")), BRIEFCASE, objects)
+    with pytest.raises(UnusableAnswer, match="home is a location, put-in takes a portable"):
+        fit_ground_action(GroundAction("put-in", ("home", "home")), BRIEFCASE, objects)
+    with pytest.raises(UnusableAnswer, match="unknown object 'garage'"):
+        fit_ground_action(GroundAction("move", ("home", "garage")), BRIEFCASE, objects)

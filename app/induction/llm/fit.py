@@ -4,7 +4,7 @@ repair round shows the model)."""
 
 from __future__ import annotations
 
-from collections.abc import Collection, Iterable
+from collections.abc import Collection, Iterable, Mapping
 
 from app.llm.extract import UnusableAnswer
 from app.pddl.model import Action, Atom, Domain, Formula, GroundAction, is_variable
@@ -12,10 +12,18 @@ from app.pddl.walk import effect_nodes, formula_nodes
 
 
 def check_atoms(
-    atoms: Iterable[tuple[Atom, frozenset[str]]], domain: Domain, terms: Collection[str], where: str
+    atoms: Iterable[tuple[Atom, frozenset[str]]],
+    domain: Domain,
+    terms: Mapping[str, tuple[str, ...]] | Collection[str],
+    where: str,
 ) -> None:
+    """Predicates known, arity right, every term known; and where a term's type is known
+    (``terms`` as a mapping, or a constant), of a type the predicate's slot accepts."""
     arity = {p.name: len(p.parameters) for p in domain.predicates}
-    constants = {c.name for c in domain.constants}
+    slots = {p.name: p.parameters for p in domain.predicates}
+    constants = {c.name: c.types for c in domain.constants}
+    typed = terms if isinstance(terms, Mapping) else {}
+    hierarchy = domain.type_hierarchy
     for atom, scope in atoms:
         if atom.predicate not in arity:
             known = ", ".join(sorted(arity))
@@ -25,10 +33,16 @@ def check_atoms(
                 f"{where}: {atom} has {len(atom.args)} arguments, "
                 f"{atom.predicate} takes {arity[atom.predicate]}"
             )
-        for term in atom.args:
+        for slot, term in zip(slots[atom.predicate], atom.args, strict=True):
             if term not in terms and term not in scope and term not in constants:
                 kind = "variable" if is_variable(term) else "object"
                 raise UnusableAnswer(f"{where}: {atom} uses the unknown {kind} {term!r}")
+            types = typed.get(term) or (constants.get(term) if term not in scope else None)
+            if types and not hierarchy.matches(types, slot.types):
+                raise UnusableAnswer(
+                    f"{where}: {atom}: {term} is a {' or '.join(types)}, but {atom.predicate} "
+                    f"takes a {' or '.join(slot.types)} there"
+                )
 
 
 def formula_atoms(formula: Formula) -> list[tuple[Atom, frozenset[str]]]:
@@ -52,20 +66,37 @@ def fit_action(action: Action, skeleton: Domain) -> Action:
             f"{action.name} takes {len(declared.parameters)} parameters "
             f"({' '.join(p.name for p in declared.parameters)}), not {len(action.parameters)}"
         )
-    params = {p.name for p in action.parameters}
+    for number, (mine, theirs) in enumerate(
+        zip(action.parameters, declared.parameters, strict=True), 1
+    ):
+        if set(mine.types) != set(theirs.types):
+            raise UnusableAnswer(
+                f"{action.name}: parameter {number} ({mine.name}) is typed "
+                f"{' or '.join(mine.types)}; the domain says {' or '.join(theirs.types)}"
+            )
+    params = {p.name: p.types for p in action.parameters}
     atoms = formula_atoms(action.precondition)
     atoms += [(n, s) for n, s in effect_nodes(action.effect) if isinstance(n, Atom)]
     check_atoms(atoms, skeleton, params, f"action {action.name}")
     return action
 
 
-def fit_ground_action(step: GroundAction, skeleton: Domain, objects: Collection[str]) -> None:
-    names = {a.name: len(a.parameters) for a in skeleton.actions}
-    if step.name not in names:
+def fit_ground_action(
+    step: GroundAction, skeleton: Domain, objects: Mapping[str, tuple[str, ...]]
+) -> None:
+    actions = {a.name: a for a in skeleton.actions}
+    if step.name not in actions:
         raise UnusableAnswer(f"{step}: no action named {step.name!r}")
-    if len(step.args) != names[step.name]:
-        raise UnusableAnswer(f"{step}: {step.name} takes {names[step.name]} arguments")
-    constants = {c.name for c in skeleton.constants}
-    for arg in step.args:
-        if arg not in objects and arg not in constants:
+    parameters = actions[step.name].parameters
+    if len(step.args) != len(parameters):
+        raise UnusableAnswer(f"{step}: {step.name} takes {len(parameters)} arguments")
+    known = {**objects, **{c.name: c.types for c in skeleton.constants}}
+    hierarchy = skeleton.type_hierarchy
+    for arg, parameter in zip(step.args, parameters, strict=True):
+        if arg not in known:
             raise UnusableAnswer(f"{step}: unknown object {arg!r}")
+        if not hierarchy.matches(known[arg], parameter.types):
+            raise UnusableAnswer(
+                f"{step}: {arg} is a {' or '.join(known[arg])}, {step.name} takes a "
+                f"{' or '.join(parameter.types)} there"
+            )

@@ -3,7 +3,7 @@ problem-file checker by the LLM."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 
 from app.envs.base import Observation
@@ -19,7 +19,9 @@ from app.pddl.model import Atom, Domain, Problem
 from app.pddl.parser import parse_literals
 
 
-def _atoms(text: str, skeleton: Domain, objects: set[str], where: str) -> frozenset[Atom]:
+def _atoms(
+    text: str, skeleton: Domain, objects: Mapping[str, tuple[str, ...]], where: str
+) -> frozenset[Atom]:
     literals = parse_literals(text) if text.strip() else ()
     found = [a for a in literals if isinstance(a, Atom)]
     if len(found) != len(literals):
@@ -36,7 +38,7 @@ class LLMProblemInit:
     def initial_problem(self, skeleton: Domain, observation: Observation, goal: Goal) -> Problem:
         constants = {c.name for c in skeleton.constants}
         objects = tuple(o for o in observation.objects if o.name not in constants)
-        names = {o.name for o in objects}
+        names = {o.name: o.types for o in objects}
         # The goal was written before the objects were known: its terms are checked here.
         goal_atoms = [(a, frozenset[str]()) for a, _ in formula_atoms(goal.formula)]
         try:
@@ -74,7 +76,7 @@ class LLMProblemChecker:
         since_reset: Sequence[Transition],
         observed: Snapshot,
     ) -> ProblemCheck:
-        names = {o.name for o in problem.objects}
+        names = {o.name: o.types for o in problem.objects}
         message = prompt(
             "problem_check",
             init=render.atoms(problem.init),

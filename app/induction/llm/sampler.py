@@ -13,7 +13,6 @@ from app.llm.calls import LLMCaller
 from app.llm.errors import LLMError
 from app.llm.extract import UnusableAnswer, ask_and_parse, fenced
 from app.llm.prompts import render as prompt
-from app.pddl.grounding import universe
 from app.pddl.model import GroundAction
 from app.pddl.parser import parse_plan
 from app.pddl.writer import write_domain, write_problem
@@ -27,9 +26,7 @@ class LLMSampler:
 
     def sample(self, context: SamplingContext) -> Trajectory:
         likely = to_domain(context.skeleton, context.belief.most_likely())
-        objects = {
-            name for names in universe(context.skeleton, context.problem).values() for name in names
-        }
+        objects = {o.name: o.types for o in context.problem.objects}
         failures = [execution(t) for t in context.transitions[-10:] if not t.succeeded]
         message = prompt(
             "trajectory_sampling",
