@@ -1,6 +1,6 @@
 """Environments to act in: one protocol (:mod:`app.envs.base`), named by a registry.
 
-Importing this package registers the built-in environments (``pddl``).
+Importing this package registers the built-in environments (``pddl``, ``blocksworld``).
 """
 
 from app.envs.base import (
@@ -13,11 +13,13 @@ from app.envs.base import (
     StepResult,
     UnknownEnvironmentError,
 )
+from app.envs.blocksworld import BlocksworldEnvironment  # registers "blocksworld"
 from app.envs.pddl_env import PddlEnvironment  # registers "pddl"
 from app.envs.registry import available_environments, make_environment, register
 from app.envs.task_text import goal_to_text
 
 __all__ = [
+    "BlocksworldEnvironment",
     "EnvSpecError",
     "Environment",
     "GroundTruth",

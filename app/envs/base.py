@@ -166,6 +166,11 @@ class Environment(ABC):
         """A PNG image of the current state, or ``None`` where the environment has none."""
         return None
 
+    def measures(self) -> dict[str, float]:
+        """The environment's own success measures of the current state (GC, Win, ...),
+        reported with the results; evaluation only, like :meth:`ground_truth`."""
+        return {}
+
     # -- evaluation only
 
     @abstractmethod

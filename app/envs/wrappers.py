@@ -34,3 +34,6 @@ class DelegatingEnvironment(Environment):
 
     def ground_truth(self) -> GroundTruth:
         return self.inner.ground_truth()
+
+    def measures(self) -> dict[str, float]:
+        return self.inner.measures()

@@ -31,6 +31,7 @@ class InductionResult:
     f1: F1Report | None  # against the ground truth, where the environment has one
     never_seen_false: dict[str, list[str]]  # preconditions no observation could rule out
     llm: dict[str, Any] = field(default_factory=lambda: totals(()))  # calls, tokens, latency
+    measures: dict[str, float] = field(default_factory=dict)  # the environment's own (GC ...)
 
     @property
     def goal_reached(self) -> bool:
@@ -56,6 +57,7 @@ class InductionResult:
             "message": s.message,
             "goal_source": s.goal.source if s.goal else None,
             "never_seen_false": self.never_seen_false,
+            "measures": self.measures,
         }
 
 
@@ -91,6 +93,7 @@ def summarise(state: LoopState, world: World, env: Environment) -> InductionResu
         if started
         else {},
         llm=totals(world.caller.calls if world.caller else ()),
+        measures=env.measures(),
     )
 
 

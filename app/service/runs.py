@@ -105,8 +105,9 @@ def position(state: LoopState) -> tuple[int, int]:
 
 def prepare_env(run: Run, state: LoopState) -> None:
     """Make the environment match ``state`` before a step that acts in it from where the
-    state is (execute); other steps either reset it or leave it alone."""
-    if state.phase is Phase.EXECUTE and run.position != position(state):
+    state is (execute) or reads its final state (done: the environment's own measures);
+    other steps either reset it or leave it alone."""
+    if state.phase in (Phase.EXECUTE, Phase.DONE) and run.position != position(state):
         replay_environment(state, run.env.inner)
         run.position = position(state)
 
