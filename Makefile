@@ -15,9 +15,10 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-## The service (API + embedded workers, SQLite, filesystem broker) with a demo job.
+## The service (API + embedded workers, SQLite, filesystem broker) with a demo job:
+## the paper's robot BlocksWorld, task 1.
 run: $(STAMP)
-	$(BIN)/psalmv serve --port $(PORT) --demo benchmarks/pddl/blocksworld
+	$(BIN)/psalmv serve --port $(PORT) --demo blocksworld
 
 ## The same induction in-process: learn blocksworld, print the domain and its F1.
 induce: $(STAMP)

@@ -308,8 +308,11 @@ def serve_command(
         bool, typer.Option(help="Start the embedded Celery workers (one per queue group).")
     ] = True,
     demo: Annotated[
-        Path | None,
-        typer.Option(help="A benchmark folder (domain.pddl, p01.pddl) to submit as a first job."),
+        str | None,
+        typer.Option(
+            help="A first job to submit: an environment name (its default task, e.g. "
+            "blocksworld) or a benchmark folder (domain.pddl, p01.pddl)."
+        ),
     ] = None,
 ) -> None:
     """The API and its workers: SQLite and a filesystem broker unless PSALMV_* say otherwise."""
@@ -320,7 +323,15 @@ def serve_command(
     raise typer.Exit(run_service(host, port, start_embedded_workers=workers, demo=demo_job))
 
 
-def _demo_request(folder: Path) -> dict[str, Any]:
+def _demo_request(demo: str) -> dict[str, Any]:
+    from app.envs import available_environments
+
+    if demo in available_environments():
+        return {"env": {"name": demo, "options": {}}, "seed": 0}
+    folder = Path(demo)
+    if not folder.is_dir():
+        known = ", ".join(available_environments())
+        raise InputError(f"--demo {demo}: neither an environment ({known}) nor a folder")
     domain = _read(folder / "domain.pddl", str)
     problem = _read(folder / "p01.pddl", str)
     return {"env": {"name": "pddl", "options": {"domain": domain, "problem": problem}}, "seed": 0}

@@ -43,7 +43,7 @@ def _gone(pids: list[int], timeout_s: float) -> bool:
     return False
 
 
-def _serve(tmp_path: Path, port: int) -> subprocess.Popen[str]:
+def _serve(tmp_path: Path, port: int, demo: str) -> subprocess.Popen[str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith("PSALMV_")}
     env["PSALMV_DATA_DIR"] = str(tmp_path)
     return subprocess.Popen(
@@ -55,7 +55,7 @@ def _serve(tmp_path: Path, port: int) -> subprocess.Popen[str]:
             "--port",
             str(port),
             "--demo",
-            str(BENCHMARKS / "blocksworld"),
+            demo,
         ],
         env=env,
         cwd=ROOT,
@@ -78,12 +78,18 @@ def _demo_url(server: subprocess.Popen[str]) -> str:
     pytest.fail("no demo job URL printed:\n" + "".join(lines))
 
 
-@pytest.mark.parametrize("stop", [signal.SIGTERM, signal.SIGKILL])
+@pytest.mark.parametrize(
+    ("stop", "demo"),
+    [
+        (signal.SIGTERM, "blocksworld"),  # what make run submits: the robot task 1
+        (signal.SIGKILL, str(BENCHMARKS / "blocksworld")),
+    ],
+)
 def test_serve_runs_the_demo_job_and_takes_its_workers_along(
-    tmp_path: Path, stop: signal.Signals
+    tmp_path: Path, stop: signal.Signals, demo: str
 ) -> None:
     port = free_port()
-    server = _serve(tmp_path, port)
+    server = _serve(tmp_path, port, demo)
     try:
         url = _demo_url(server)
         workers = _children(server.pid)
@@ -94,6 +100,16 @@ def test_serve_runs_the_demo_job_and_takes_its_workers_along(
             time.sleep(0.2)
         assert job["status"] == "succeeded" and job["metrics"]["f1"] == 1.0
         assert (tmp_path / "psalmv.db").exists() and (tmp_path / "broker").is_dir()
+        detail = httpx.get(f"{url}/iterations/1", timeout=10).json()
+        images = [o["image"] for o in detail["observations"] if o["image"]]
+        if demo == "blocksworld":  # it renders every observation; the pddl env renders none
+            assert images, detail["observations"]
+            picture = httpx.get(images[0], timeout=10)
+            assert picture.headers["content-type"] == "image/png"
+            assert picture.content.startswith(b"\x89PNG")
+            assert job["result"]["measures"] == {"gc": 1.0}
+        else:
+            assert not images
     finally:
         server.send_signal(stop)
         server.wait(30)
