@@ -32,10 +32,14 @@ V = TypeVar("V", DomainVersionRow, ProblemVersionRow)
 TERMINAL = ("succeeded", "exhausted", "failed", "cancelled")
 
 
-class Jobs:
+class Repository:
+    """Queries over one session; the caller owns the transaction."""
+
     def __init__(self, session: Session) -> None:
         self.session = session
 
+
+class Jobs(Repository):
     def add(self, job: JobRow) -> JobRow:
         self.session.add(job)
         self.session.flush()
@@ -98,10 +102,7 @@ def decode_cursor(cursor: str) -> tuple[datetime, str]:
         raise ValueError(f"not a cursor of this service: {cursor!r}") from exc
 
 
-class LoopStates:
-    def __init__(self, session: Session) -> None:
-        self.session = session
-
+class LoopStates(Repository):
     def get(self, job_id: str) -> LoopStateRow | None:
         return self.session.get(LoopStateRow, job_id)
 
@@ -113,10 +114,7 @@ class LoopStates:
             row.seq, row.state = seq, state
 
 
-class StepRuns:
-    def __init__(self, session: Session) -> None:
-        self.session = session
-
+class StepRuns(Repository):
     def get(self, job_id: str, seq: int) -> StepRunRow | None:
         return self.session.scalars(
             select(StepRunRow).where(StepRunRow.job_id == job_id, StepRunRow.seq == seq)
@@ -161,10 +159,7 @@ class StepRuns:
         )
 
 
-class Iterations:
-    def __init__(self, session: Session) -> None:
-        self.session = session
-
+class Iterations(Repository):
     def add(self, job_id: str, number: int, source: str) -> None:
         self.session.add(IterationRow(job_id=job_id, number=number, source=source))
 
@@ -183,11 +178,8 @@ class Iterations:
         ).one_or_none()
 
 
-class Trajectories:
+class Trajectories(Repository):
     """Executed actions and the observations around them."""
-
-    def __init__(self, session: Session) -> None:
-        self.session = session
 
     def add_observation(
         self,
@@ -269,11 +261,8 @@ class Trajectories:
         return row if row is not None and row.job_id == job_id else None
 
 
-class Versions:
+class Versions(Repository):
     """Domain and problem files, stored when their text changes."""
-
-    def __init__(self, session: Session) -> None:
-        self.session = session
 
     def record(
         self,
@@ -321,10 +310,7 @@ class Versions:
         )
 
 
-class Beliefs:
-    def __init__(self, session: Session) -> None:
-        self.session = session
-
+class Beliefs(Repository):
     def add(
         self,
         job_id: str,
@@ -354,10 +340,7 @@ class Beliefs:
         ).one_or_none()
 
 
-class PlannerRuns:
-    def __init__(self, session: Session) -> None:
-        self.session = session
-
+class PlannerRuns(Repository):
     def add(
         self,
         job_id: str,
@@ -390,10 +373,7 @@ class PlannerRuns:
         )
 
 
-class LLMCalls:
-    def __init__(self, session: Session) -> None:
-        self.session = session
-
+class LLMCalls(Repository):
     def add(self, job_id: str, step_run_id: int | None, call: dict[str, Any]) -> None:
         self.session.add(
             LLMCallRow(
