@@ -359,5 +359,27 @@ def worker_command(
     os.execv(argv[0], argv)
 
 
+@cli.command("env-serve")
+def env_serve_command(
+    name: Annotated[str, typer.Argument(help="A registered environment (see psalmv run).")],
+    opt: Annotated[
+        list[str] | None, typer.Option("--opt", help="Environment option key=value.")
+    ] = None,
+    host: Annotated[str, typer.Option(help="Address to listen on.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(help="Port to listen on.")] = 8100,
+) -> None:
+    """Serve an environment over HTTP (the remote protocol, docs/remote.md), so that a
+    job elsewhere can act in it as environment 'remote' with option url."""
+    import uvicorn
+
+    from app.envs import make_environment
+    from app.envs.remote import serving_app
+
+    with _user_errors():
+        env = make_environment(name, _options(opt or []))
+    typer.echo(f"environment {name} on http://{host}:{port}", err=True)
+    uvicorn.run(serving_app(env), host=host, port=port, log_level="warning")
+
+
 def main() -> None:
     cli()

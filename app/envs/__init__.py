@@ -16,6 +16,7 @@ from app.envs.base import (
 from app.envs.blocksworld import BlocksworldEnvironment  # registers "blocksworld"
 from app.envs.pddl_env import PddlEnvironment  # registers "pddl"
 from app.envs.registry import available_environments, make_environment, register
+from app.envs.remote import RemoteEnvironment  # registers "remote"
 from app.envs.task_text import goal_to_text
 
 __all__ = [
@@ -27,6 +28,7 @@ __all__ = [
     "Observation",
     "OracleGoal",
     "PddlEnvironment",
+    "RemoteEnvironment",
     "StepResult",
     "UnknownEnvironmentError",
     "available_environments",

@@ -13,6 +13,7 @@ Errors::
 
     EnvSpecError (ValueError)      an environment that cannot be built from a name and options
     └── UnknownEnvironmentError    no environment is registered under that name
+    EnvironmentUnavailableError    an environment that stopped answering (remote)
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from app.pddl.model import Action, Atom, Domain, Formula, GroundAction, Problem,
 __all__ = [
     "EnvSpecError",
     "Environment",
+    "EnvironmentUnavailableError",
     "GroundTruth",
     "Observability",
     "Observation",
@@ -41,6 +43,11 @@ class EnvSpecError(ValueError):
 
 class UnknownEnvironmentError(EnvSpecError):
     """No environment is registered under the requested name."""
+
+
+class EnvironmentUnavailableError(RuntimeError):
+    """An environment that stopped answering (a remote one that disconnected): the run
+    ends as failed with this message; no recorded step is lost."""
 
 
 class Observability(StrEnum):

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from app.belief import Belief, literal_key, to_domain
-from app.envs.base import Environment, OracleGoal
+from app.envs.base import Environment, EnvironmentUnavailableError, OracleGoal
 from app.induction.evidence import Snapshot, Transition
 from app.induction.lifting import Literal
 from app.induction.modules import (
@@ -77,8 +77,9 @@ def advance(state: LoopState, world: World) -> tuple[LoopState, Record]:
     step = _STEPS[state.phase]
     try:
         new_state, record = step(state, world)
-    except ModuleError as exc:
-        # A module that cannot do its part ends the run with its reason, not a crash.
+    except (ModuleError, EnvironmentUnavailableError) as exc:
+        # A module or environment that cannot do its part ends the run with its reason; the
+        # state is the one before the step, so nothing recorded is lost.
         message = f"{state.phase} step: {exc}"
         new_state, record = _finish(state, Status.FAILED, message), {"failed": str(exc)}
     elapsed = time.monotonic() - started

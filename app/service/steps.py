@@ -15,7 +15,7 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
-from app.db.engine import transaction
+from app.db.engine import reading, transaction
 from app.db.models import DomainVersionRow, JobRow, ProblemVersionRow, StepRunRow, utcnow
 from app.db.repositories import (
     ACTIVE,
@@ -71,24 +71,13 @@ def run_step(url: str, message: StepMessage, cache: RunCache, worker: str) -> St
             return verdict
         job = verdict
         proposer = job.proposer
-        config = LoopConfig.from_json(job.config)
-        llm = LLMConfig.from_json(job.llm) if job.llm else None
-        run = cache.get(
-            job.id,
-            job.env_name,
-            job.env_options,
-            job.proposer,
-            config,
-            llm,
-            StoredCallCache(url) if llm else None,
-        )
-        state = _load(session, job, run, config)
+        spec = (job.env_name, dict(job.env_options), job.proposer, job.config, job.llm)
         died = StepRuns(session).get(job.id, message.seq)
         crashed_before = died is not None and died.status == "running"
         step = StepRuns(session).claim(
             job.id,
             message.seq,
-            state.iteration,
+            job.iteration,
             str(message.phase),
             {"seq": message.seq, "epoch": message.epoch, "phase": str(message.phase)},
             worker,
@@ -105,6 +94,13 @@ def run_step(url: str, message: StepMessage, cache: RunCache, worker: str) -> St
         )
         _record_failure(url, message, step_id, reason)
         return StepOutcome(None, f"failed: {reason}")
+
+    try:  # the world is built outside any transaction: a remote environment may be slow
+        run, state = _prepare(url, message.job_id, cache, *spec)
+    except Exception as exc:  # an environment that cannot be built or reached
+        cache.drop(message.job_id)
+        _record_failure(url, message, step_id, exc)
+        return StepOutcome(None, f"failed: {type(exc).__name__}: {exc}")
 
     run.env.captured.clear()
     try:
@@ -157,14 +153,33 @@ def _admit(session: Session, message: StepMessage) -> JobRow | StepOutcome:
     return job
 
 
-def _load(session: Session, job: JobRow, run: Run, config: LoopConfig) -> LoopState:
-    row = LoopStates(session).get(job.id)
+def _prepare(
+    url: str,
+    job_id: str,
+    cache: RunCache,
+    env_name: str,
+    env_options: dict[str, Any],
+    proposer: str,
+    config_json: dict[str, Any],
+    llm_json: dict[str, Any] | None,
+) -> tuple[Run, LoopState]:
+    """This process's run of the job, and the state the step starts from."""
+    config = LoopConfig.from_json(config_json)
+    llm = LLMConfig.from_json(llm_json) if llm_json else None
+    cached = StoredCallCache(url) if llm else None
+    run = cache.get(job_id, env_name, env_options, proposer, config, llm, cached)
+    with reading(url) as session:
+        return run, _load(session, job_id, run, config)
+
+
+def _load(session: Session, job_id: str, run: Run, config: LoopConfig) -> LoopState:
+    row = LoopStates(session).get(job_id)
     if row is None:
         return start(config)
     count = transition_count(row.state)
     if len(run.transitions) > count:
         run.transitions = ()
-    missing = Trajectories(session).transitions(job.id, len(run.transitions), count)
+    missing = Trajectories(session).transitions(job_id, len(run.transitions), count)
     run.transitions = (*run.transitions, *map(Transition.from_json, missing))
     return load_state(row.state, run.world.skeleton, run.transitions)
 
