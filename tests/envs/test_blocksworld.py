@@ -6,6 +6,8 @@ import struct
 import zlib
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from app.envs import make_environment
 from app.envs.base import EnvSpecError
@@ -103,3 +105,29 @@ def test_random_tasks_and_bad_options() -> None:
     ):
         with pytest.raises(EnvSpecError, match=words):
             make_environment("blocksworld", options)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    task=st.sampled_from(["1", "2", "3"]),
+    picks=st.lists(st.integers(min_value=0, max_value=10_000), min_size=1, max_size=25),
+)
+def test_the_ground_truth_domain_agrees_with_the_environment(task: str, picks: list[int]) -> None:
+    """Random well-typed action sequences: the environment and the foundation's simulator on
+    its ground-truth domain see the same states and the same goal signal."""
+    from app.pddl.grounding import ground_actions
+    from app.pddl.simulator import Simulator
+
+    env = make_environment("blocksworld", {"task": task})
+    truth = env.ground_truth()
+    simulator = Simulator(truth.domain, truth.problem)
+    actions = sorted(ground_actions(truth.domain, truth.problem), key=str)
+    state = simulator.initial_state
+    assert env.reset(0).true_atoms == state
+    for pick in picks:
+        action = actions[pick % len(actions)]
+        result = env.step(action)
+        if simulator.is_applicable(state, action):
+            state = simulator.apply(state, action)
+        assert result.observation.true_atoms == state
+        assert result.done == simulator.goal_reached(state)
