@@ -56,18 +56,18 @@ def start_workers(
     environment = {**os.environ, **(env or {})}
     workers = []
     for name, queues in groups:
-        log = (logs / f"worker-{name}.log").open("ab")
-        workers.append(
-            subprocess.Popen(
-                worker_command(name, queues),
-                stdout=log,
-                stderr=subprocess.STDOUT,
-                env=environment,
-                cwd=Path(__file__).resolve().parents[1],
-                start_new_session=True,  # its own process group: stopped as one
-                preexec_fn=_die_with_parent,
+        with (logs / f"worker-{name}.log").open("ab") as log:  # the child keeps its copy
+            workers.append(
+                subprocess.Popen(
+                    worker_command(name, queues),
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                    env=environment,
+                    cwd=Path(__file__).resolve().parents[1],
+                    start_new_session=True,  # its own process group: stopped as one
+                    preexec_fn=_die_with_parent,
+                )
             )
-        )
     return workers
 
 
@@ -157,11 +157,22 @@ def start_api(
     data dir: how the tests and benchmarks run docker-compose's topology locally."""
     logs = settings.data_dir / "logs"
     logs.mkdir(parents=True, exist_ok=True)
-    return subprocess.Popen(
-        [sys.executable, "-m", "app", "serve", "--host", host, "--port", str(port), "--no-workers"],
-        env={**os.environ, **(env or {})},
-        cwd=Path(__file__).resolve().parents[1],
-        stdout=(logs / "api.log").open("ab"),
-        stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )
+    with (logs / "api.log").open("ab") as log:
+        return subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "app",
+                "serve",
+                "--host",
+                host,
+                "--port",
+                str(port),
+                "--no-workers",
+            ],
+            env={**os.environ, **(env or {})},
+            cwd=Path(__file__).resolve().parents[1],
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )

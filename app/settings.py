@@ -49,6 +49,18 @@ class Settings(BaseSettings):
     llm_temperature: float = 0.0
     llm_max_tokens: int = 2048
     llm_timeout_s: float = 60.0
+    # What a job may name: the variables holding API keys, and the servers the workers may
+    # call (comma-separated URL prefixes; empty: any, fine on a private machine).
+    llm_key_env_names: str = "OPENAI_API_KEY"
+    llm_allowed_base_urls: str = ""
+
+    @property
+    def llm_key_envs(self) -> list[str]:
+        return [n.strip() for n in self.llm_key_env_names.split(",") if n.strip()]
+
+    @property
+    def llm_base_urls(self) -> list[str]:
+        return [u.strip() for u in self.llm_allowed_base_urls.split(",") if u.strip()]
 
     @property
     def plugin_modules(self) -> list[str]:

@@ -39,6 +39,11 @@ def create_celery(settings: Settings) -> Celery:
     celery.conf.update(
         task_acks_late=True,
         task_reject_on_worker_lost=True,
+        # A task that failed or hit its hard limit is not acknowledged: it comes back, and
+        # the step's attempt counter (app.service.steps) decides when to give up.
+        task_acks_on_failure_or_timeout=False,
+        task_acks_on_failure=False,
+        task_acks_on_timeout=False,
         worker_prefetch_multiplier=1,
         task_ignore_result=settings.result_backend is None,
         task_soft_time_limit=settings.task_soft_time_limit_s,

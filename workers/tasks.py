@@ -26,55 +26,63 @@ load_plugins(get_settings())  # environments of one's own, before any task arriv
 RUNS = RunCache()  # this process's jobs: worlds and environments, so replay is rare
 
 
-def _step(phase: Phase, job_id: str, seq: int, epoch: int) -> str:
+def _step(task: Any, phase: Phase, job_id: str, seq: int, epoch: int) -> str:
     settings = get_settings()
     worker = f"{socket.gethostname()}:{os.getpid()}"
     message = StepMessage(job_id, seq, epoch, phase)
-    outcome = run_step(settings.resolved_database_url, message, RUNS, worker)
-    if outcome.next is not None:
-        dispatcher.send(outcome.next, outcome.proposer)
+    try:
+        outcome = run_step(settings.resolved_database_url, message, RUNS, worker)
+        if outcome.next is not None:
+            dispatcher.send(outcome.next, outcome.proposer)
+    except Exception as exc:  # the database or broker, not the step: try again later
+        RUNS.drop(job_id)
+        log.warning("job %s step %d (%s): %s; retrying", job_id, seq, phase, exc)
+        raise task.retry(exc=exc, countdown=RETRY_S, max_retries=RETRIES) from exc
     log.info("job %s step %d (%s): %s", job_id, seq, phase, outcome.note)
     return outcome.note
 
 
-@app.task(name=TASKS[Phase.INIT])
-def init(job_id: str, seq: int, epoch: int) -> str:
-    return _step(Phase.INIT, job_id, seq, epoch)
+RETRY_S, RETRIES = 5, 12  # about a minute of database or broker trouble
 
 
-@app.task(name=TASKS[Phase.SAMPLE])
-def sample(job_id: str, seq: int, epoch: int) -> str:
-    return _step(Phase.SAMPLE, job_id, seq, epoch)
+@app.task(name=TASKS[Phase.INIT], bind=True)
+def init(self: Any, job_id: str, seq: int, epoch: int) -> str:
+    return _step(self, Phase.INIT, job_id, seq, epoch)
 
 
-@app.task(name=TASKS[Phase.EXECUTE])
-def execute(job_id: str, seq: int, epoch: int) -> str:
-    return _step(Phase.EXECUTE, job_id, seq, epoch)
+@app.task(name=TASKS[Phase.SAMPLE], bind=True)
+def sample(self: Any, job_id: str, seq: int, epoch: int) -> str:
+    return _step(self, Phase.SAMPLE, job_id, seq, epoch)
 
 
-@app.task(name=TASKS[Phase.CHECK])
-def check(job_id: str, seq: int, epoch: int) -> str:
-    return _step(Phase.CHECK, job_id, seq, epoch)
+@app.task(name=TASKS[Phase.EXECUTE], bind=True)
+def execute(self: Any, job_id: str, seq: int, epoch: int) -> str:
+    return _step(self, Phase.EXECUTE, job_id, seq, epoch)
 
 
-@app.task(name=TASKS[Phase.PREDICT])
-def predict_error(job_id: str, seq: int, epoch: int) -> str:
-    return _step(Phase.PREDICT, job_id, seq, epoch)
+@app.task(name=TASKS[Phase.CHECK], bind=True)
+def check(self: Any, job_id: str, seq: int, epoch: int) -> str:
+    return _step(self, Phase.CHECK, job_id, seq, epoch)
 
 
-@app.task(name=TASKS[Phase.UPDATE])
-def update_belief(job_id: str, seq: int, epoch: int) -> str:
-    return _step(Phase.UPDATE, job_id, seq, epoch)
+@app.task(name=TASKS[Phase.PREDICT], bind=True)
+def predict_error(self: Any, job_id: str, seq: int, epoch: int) -> str:
+    return _step(self, Phase.PREDICT, job_id, seq, epoch)
 
 
-@app.task(name=TASKS[Phase.VALIDATE])
-def validate(job_id: str, seq: int, epoch: int) -> str:
-    return _step(Phase.VALIDATE, job_id, seq, epoch)
+@app.task(name=TASKS[Phase.UPDATE], bind=True)
+def update_belief(self: Any, job_id: str, seq: int, epoch: int) -> str:
+    return _step(self, Phase.UPDATE, job_id, seq, epoch)
 
 
-@app.task(name=TASKS[Phase.DONE])
-def finish(job_id: str, seq: int, epoch: int) -> str:
-    return _step(Phase.DONE, job_id, seq, epoch)
+@app.task(name=TASKS[Phase.VALIDATE], bind=True)
+def validate(self: Any, job_id: str, seq: int, epoch: int) -> str:
+    return _step(self, Phase.VALIDATE, job_id, seq, epoch)
+
+
+@app.task(name=TASKS[Phase.DONE], bind=True)
+def finish(self: Any, job_id: str, seq: int, epoch: int) -> str:
+    return _step(self, Phase.DONE, job_id, seq, epoch)
 
 
 @app.task(name=RECOVER_TASK)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import warnings
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, Query, Request, Response
+from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
 from pydantic import ValidationError
 from sqlalchemy import text
@@ -43,6 +43,8 @@ from app.llm.client import LLMConfig, LLMConfigError
 from app.pddl.errors import PDDLError
 from app.service.dispatch import Dispatcher
 from app.service.jobs import (
+    BrokerUnavailableError,
+    BudgetError,
     JobNotFoundError,
     JobSpec,
     JobStateError,
@@ -54,6 +56,7 @@ from app.service.jobs import (
 from app.settings import Settings
 
 router = APIRouter(prefix="/api/v1")
+TASK_MARGIN_S = 30.0  # what a step needs besides the planner
 STATUSES = (*ACTIVE, *TERMINAL)
 
 
@@ -120,8 +123,6 @@ async def _bounded_body(request: Request, limit: int) -> bytes:
 
 
 def _validation_error(exc: ValidationError) -> Exception:
-    from fastapi import HTTPException
-
     detail = [
         {"loc": ["body", *e["loc"]], "msg": e["msg"], "type": e["type"]}
         for e in exc.errors(include_url=False, include_context=False, include_input=False)
@@ -163,16 +164,48 @@ def _spec(body: JobRequest, settings: Settings) -> JobSpec:
                 "less_than_equal",
             )
         chosen[name] = value
+    room = settings.task_soft_time_limit_s - TASK_MARGIN_S
+    if chosen["planner_timeout_s"] > room:
+        raise invalid(
+            ["body", "budget", "planner_timeout_s"],
+            f"at most {room:g} s here: a step must finish within the task's soft time limit "
+            f"({settings.task_soft_time_limit_s:g} s, PSALMV_TASK_SOFT_TIME_LIMIT_S)",
+            "less_than_equal",
+        )
     config = LoopConfig(seed=body.seed, **chosen, **body.ablations.model_dump())
     llm = LLMConfig(**body.llm.model_dump()) if body.llm else None
+    if llm is not None:
+        _check_llm_allowed(llm, settings)
     return JobSpec(body.env.name, body.env.options, body.proposer, config, llm)
+
+
+def _check_llm_allowed(llm: LLMConfig, settings: Settings) -> None:
+    """Workers send the key in ``api_key_env`` to ``base_url``: only variables and servers
+    the operator allows, so a job cannot make a worker send a secret elsewhere."""
+    if llm.api_key_env not in settings.llm_key_envs:
+        allowed = ", ".join(settings.llm_key_envs)
+        raise invalid(
+            ["body", "llm", "api_key_env"],
+            f"not a key variable this service allows ({allowed}; PSALMV_LLM_KEY_ENV_NAMES)",
+            "value_error",
+        )
+    prefixes = settings.llm_base_urls
+    if prefixes and not any(llm.base_url.startswith(p) for p in prefixes):
+        raise invalid(
+            ["body", "llm", "base_url"],
+            f"not a server this service allows ({', '.join(prefixes)}; "
+            "PSALMV_LLM_ALLOWED_BASE_URLS)",
+            "value_error",
+        )
 
 
 def _create(settings: Settings, spec: JobSpec, dispatcher: Dispatcher) -> Any:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # parser repairs are accepted input
         try:
-            return create_job(settings.resolved_database_url, spec, dispatcher)
+            return create_job(
+                settings.resolved_database_url, spec, dispatcher, settings.stale_after_s
+            )
         except PDDLError as exc:
             raise pddl_invalid(exc, ["env"]) from None
         except EnvSpecError as exc:
@@ -181,8 +214,14 @@ def _create(settings: Settings, spec: JobSpec, dispatcher: Dispatcher) -> Any:
             raise invalid(["body", "proposer"], str(exc), "value_error") from None
         except LLMConfigError as exc:
             raise invalid(["body", "llm"], str(exc), "value_error") from None
-        except ValueError as exc:
+        except BudgetError as exc:
             raise invalid(["body", "budget"], str(exc), "value_error") from None
+        except (ValueError, TypeError) as exc:  # an environment factory's own complaint
+            raise invalid(["body", "env", "options"], str(exc), "value_error") from None
+        except BrokerUnavailableError as exc:
+            raise HTTPException(
+                status_code=503, detail={"message": str(exc), "job_id": exc.job_id}
+            ) from None
 
 
 @router.get("/jobs")

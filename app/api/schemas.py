@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -35,12 +35,15 @@ class LLMRequest(_Strict):
     the environment variable ``api_key_env`` names; it is never sent or stored."""
 
     base_url: str = Field(min_length=8, max_length=500, pattern=r"^https?://")
-    model: str = Field(min_length=1, max_length=200)
+    model: str = Field(min_length=1, max_length=128)
     api_key_env: str = Field("OPENAI_API_KEY", pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")
     temperature: float = Field(0.0, ge=0, le=2)
     max_tokens: int = Field(2048, ge=1, le=200_000)
     timeout_s: float = Field(60.0, gt=0, le=600)
-    models: dict[str, str] = Field(default_factory=dict)  # per-module model override
+    # Per-module model override, e.g. {"action_semantics": "gpt-4o"}.
+    models: dict[str, Annotated[str, Field(min_length=1, max_length=128)]] = Field(
+        default_factory=dict
+    )
 
 
 class JobRequest(_Strict):

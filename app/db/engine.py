@@ -23,15 +23,11 @@ _ENGINES: dict[tuple[str, bool], Engine] = {}
 
 
 def engine_for(url: str, *, read_only: bool = False) -> Engine:
-    """One engine per URL and process (two for SQLite: writing and reading)."""
-    key = (url, read_only and _is_sqlite(url))
+    """One engine per URL and process, and one more for reading sessions."""
+    key = (url, read_only)
     if key not in _ENGINES:
-        _ENGINES[key] = _create(url, key[1])
+        _ENGINES[key] = _create(url, read_only)
     return _ENGINES[key]
-
-
-def _is_sqlite(url: str) -> bool:
-    return make_url(url).get_backend_name() == "sqlite"
 
 
 def _create(url: str, read_only: bool) -> Engine:
@@ -48,6 +44,14 @@ def _create(url: str, read_only: bool) -> Engine:
         return engine
     if parsed.drivername == "postgresql":
         url = parsed.set(drivername="postgresql+psycopg").render_as_string(hide_password=False)
+    if read_only and parsed.get_backend_name() == "postgresql":
+        # One snapshot for the whole read (READ COMMITTED would take one per statement).
+        return create_engine(
+            url,
+            pool_pre_ping=True,
+            isolation_level="REPEATABLE READ",
+            execution_options={"postgresql_readonly": True},
+        )
     return create_engine(url, pool_pre_ping=True)
 
 

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from datetime import datetime
 from typing import Any, TypeVar
 
-from sqlalchemy import func, select, update
+from sqlalchemy import case, func, select, update
 from sqlalchemy.orm import Session
 
 from app.db.models import (
@@ -81,7 +81,12 @@ class Jobs(Repository):
         was cancelled or resumed meanwhile (its epoch changed). True when this one won."""
         result = self.session.execute(
             update(JobRow)
-            .where(JobRow.id == job_id, JobRow.next_seq == seq, JobRow.epoch == epoch)
+            .where(
+                JobRow.id == job_id,
+                JobRow.next_seq == seq,
+                JobRow.epoch == epoch,
+                JobRow.status.in_(ACTIVE),
+            )
             .values(next_seq=seq + 1, updated_at=utcnow(), **values)
             .execution_options(synchronize_session=False)
         )
@@ -139,7 +144,7 @@ class StepRuns(Repository):
             self.session.add(row)
         else:
             row.attempt += 1
-            row.status, row.worker, row.error = "running", worker, None
+            row.status, row.worker, row.error, row.input = "running", worker, None, input
             row.started_at, row.finished_at = utcnow(), None
         self.session.flush()
         return row
@@ -398,6 +403,7 @@ class LLMCalls(Repository):
         return self.session.scalars(
             select(LLMCallRow.response)
             .where(LLMCallRow.cache_key == cache_key, LLMCallRow.cache_hit.is_(False))
+            .order_by(LLMCallRow.id)
             .limit(1)
         ).first()
 
@@ -413,7 +419,28 @@ class LLMCalls(Repository):
         hits = self.session.scalar(
             select(func.count()).where(LLMCallRow.job_id == job_id, LLMCallRow.cache_hit)
         )
+        by_module: dict[str, dict[str, float]] = {}
+        for module, calls, hit, t_in, t_out, latency in self.session.execute(
+            select(
+                LLMCallRow.module,
+                func.count(),
+                func.sum(case((LLMCallRow.cache_hit, 1), else_=0)),
+                func.coalesce(func.sum(LLMCallRow.tokens_in), 0),
+                func.coalesce(func.sum(LLMCallRow.tokens_out), 0),
+                func.coalesce(func.sum(LLMCallRow.latency_s), 0.0),
+            )
+            .where(LLMCallRow.job_id == job_id)
+            .group_by(LLMCallRow.module)
+        ):
+            by_module[module] = {
+                "calls": int(calls),
+                "cache_hits": int(hit or 0),
+                "tokens_in": int(t_in),
+                "tokens_out": int(t_out),
+                "latency_s": round(float(latency), 3),
+            }
         return {
+            "llm_by_module": by_module,
             "llm_calls": int(row[0]),
             "llm_cache_hits": int(hits or 0),
             "tokens_in": int(row[1]),

@@ -173,6 +173,10 @@ class Environment(ABC):
         """A PNG image of the current state, or ``None`` where the environment has none."""
         return None
 
+    def close(self) -> None:  # noqa: B027 (most environments hold nothing)
+        """Release what the environment holds (connections, processes); it is not used
+        again afterwards."""
+
     def measures(self) -> dict[str, float]:
         """The environment's own success measures of the current state (GC, Win, ...),
         reported with the results; evaluation only, like :meth:`ground_truth`."""

@@ -38,9 +38,12 @@ from app.envs.base import (
     StepResult,
 )
 from app.envs.registry import register
+from app.pddl.errors import PDDLError
 from app.pddl.model import Atom, Domain, GroundAction, TypedName
 from app.pddl.parser import parse_domain, parse_formula, parse_problem
 from app.pddl.writer import formula, write_domain, write_problem
+
+MAX_TIMEOUT_S = 120.0
 
 # --------------------------------------------------------------------------- wire format
 
@@ -127,9 +130,14 @@ class RemoteEnvironment(Environment):
                     if response.status_code >= 400:
                         raise EnvironmentUnavailableError(
                             f"remote environment {self.url} refused {path}: "
-                            f"HTTP {response.status_code} {response.text[:200]}"
+                            f"HTTP {response.status_code}"
                         )
-                    return response.json()
+                    try:
+                        return response.json()
+                    except ValueError:
+                        raise EnvironmentUnavailableError(
+                            f"remote environment {self.url}: {path} did not answer JSON"
+                        ) from None
                 last = f"HTTP {response.status_code}"
             if attempt < self.retries:
                 time.sleep(0.2 * 2**attempt)
@@ -163,6 +171,9 @@ class RemoteEnvironment(Environment):
     def render(self) -> bytes | None:
         return self._last.image if self._last else None
 
+    def close(self) -> None:
+        self.http.close()
+
     def ground_truth(self) -> GroundTruth:
         """FOR EVALUATION ONLY (a remote robot usually has none)."""
         if not self._truth:
@@ -176,10 +187,19 @@ def make_remote(*, url: str = "", timeout_s: float = 30.0, retries: int = 3) -> 
     """Options: ``url`` (http(s)://host:port of an env-serve), ``timeout_s``, ``retries``."""
     if not isinstance(url, str) or not url.startswith(("http://", "https://")):
         raise EnvSpecError(f"environment 'remote' needs option 'url' (http://...), got {url!r}")
+    if not isinstance(timeout_s, int | float) or not 0 < timeout_s <= MAX_TIMEOUT_S:
+        raise EnvSpecError(f"option 'timeout_s' must be in (0, {MAX_TIMEOUT_S}], got {timeout_s!r}")
+    if not isinstance(retries, int) or isinstance(retries, bool) or not 0 <= retries <= 10:
+        raise EnvSpecError(f"option 'retries' must be an integer in 0..10, got {retries!r}")
     try:
-        return RemoteEnvironment(url, float(timeout_s), int(retries))
+        return RemoteEnvironment(url, float(timeout_s), retries)
     except EnvironmentUnavailableError as exc:
         raise EnvSpecError(str(exc)) from None
+    except (KeyError, TypeError, ValueError, PDDLError) as exc:
+        raise EnvSpecError(
+            f"remote environment {url}: /describe is not the protocol's ({type(exc).__name__}: "
+            f"{exc}); see docs/remote.md"
+        ) from None
 
 
 # --------------------------------------------------------------------------- server

@@ -37,3 +37,6 @@ class DelegatingEnvironment(Environment):
 
     def measures(self) -> dict[str, float]:
         return self.inner.measures()
+
+    def close(self) -> None:
+        self.inner.close()

@@ -46,10 +46,20 @@ class MemoryCache:
         self.entries[key] = response
 
 
-def cache_key(
-    model: str, template: str, messages: Sequence[Message], temperature: float, seed: int | None
-) -> str:
-    text = json.dumps([model, template, list(messages), temperature, seed], sort_keys=True)
+def cache_key(config: LLMConfig, model: str, template: str, messages: Sequence[Message]) -> str:
+    """The same server, model, prompt version, messages and sampling settings."""
+    text = json.dumps(
+        [
+            config.base_url.rstrip("/"),
+            model,
+            template,
+            list(messages),
+            config.temperature,
+            config.max_tokens,
+            config.seed,
+        ],
+        sort_keys=True,
+    )
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -65,7 +75,7 @@ class LLMCaller:
 
     def ask(self, module: str, template_hash: str, messages: Sequence[Message]) -> str:
         model = self.config.model_for(module)
-        key = cache_key(model, template_hash, messages, self.config.temperature, self.config.seed)
+        key = cache_key(self.config, model, template_hash, messages)
         cached = self.cache.get(key)
         if cached is not None:
             self._record(module, model, template_hash, key, messages, cached, 0, 0, 0.0, True)
@@ -74,7 +84,7 @@ class LLMCaller:
         self.cache.put(key, completion.content)
         self._record(
             module,
-            completion.model,
+            completion.model[:128],  # as the server names it (stored in a 128-char column)
             template_hash,
             key,
             messages,

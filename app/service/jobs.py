@@ -30,6 +30,18 @@ class JobStateError(Exception):
     """The job is not in a state where the request makes sense (409)."""
 
 
+class BrokerUnavailableError(RuntimeError):
+    """The job is stored but its step could not be enqueued (503); resume it later."""
+
+    def __init__(self, job_id: str, reason: str) -> None:
+        super().__init__(f"job {job_id} is stored but could not be enqueued: {reason}")
+        self.job_id = job_id
+
+
+class BudgetError(ValueError):
+    """A budget that cannot work (the message names it)."""
+
+
 @dataclass(frozen=True)
 class JobSpec:
     env_name: str
@@ -41,15 +53,20 @@ class JobSpec:
     def checked(self) -> JobSpec:
         """This spec, if a run can be built from it; else the environment's, the proposer's
         or the budget's own error (EnvSpecError, PDDLError, UnknownProposerError, ValueError)."""
-        self.config.checked()
+        try:
+            self.config.checked()
+        except ValueError as exc:
+            raise BudgetError(str(exc)) from None
         check_proposer(self.proposer, self.llm)
         if self.llm is not None:
             self.llm.checked()
-        make_environment(self.env_name, self.env_options)
+        make_environment(self.env_name, self.env_options).close()
         return self
 
 
-def create_job(url: str, spec: JobSpec, dispatcher: Dispatcher) -> JobRow:
+def create_job(
+    url: str, spec: JobSpec, dispatcher: Dispatcher, stale_after_s: float | None = None
+) -> JobRow:
     spec = spec.checked()
     job_id = uuid.uuid4().hex
     with transaction(url) as session:
@@ -72,6 +89,8 @@ def create_job(url: str, spec: JobSpec, dispatcher: Dispatcher) -> JobRow:
             )
         )
     _send(url, dispatcher, job, StepMessage(job_id, 0, 0, Phase.INIT))
+    if stale_after_s is not None:  # watched from the start, not only after a worker restart
+        dispatcher.send_recover(job_id, 0, stale_after_s)
     return get_job(url, job_id)
 
 
@@ -129,21 +148,36 @@ def schedule_recovery(url: str, dispatcher: Dispatcher, stale_after_s: float) ->
 def recover_if_stale(
     url: str, job_id: str, seen_seq: int, stale_after_s: float, dispatcher: Dispatcher
 ) -> bool:
-    """Resume the job if it has not moved past ``seen_seq`` for ``stale_after_s``."""
+    """Resume the job if it has not moved past ``seen_seq`` for ``stale_after_s``; while it
+    is active, the check re-arms itself, so every active job stays watched."""
     with transaction(url) as session:
-        job = Jobs(session).get(job_id)
-        if job is None or job.status not in ACTIVE or job.next_seq != seen_seq:
+        job = Jobs(session).locked(job_id)
+        if job is None or job.status not in ACTIVE:
             return False
         age = (datetime.now(UTC) - _aware(job.updated_at)).total_seconds()
-        if age < stale_after_s:
-            dispatcher.send_recover(job_id, seen_seq, stale_after_s - age)
-            return False
-    resume_job(url, job_id, dispatcher)
-    return True
+        if job.next_seq != seen_seq or age < stale_after_s:
+            later = job.next_seq, max(stale_after_s - age, 1.0)
+            stale = False
+        else:
+            job.epoch += 1  # in the same locked transaction: a cancel cannot slip in between
+            job.error = None
+            message = StepMessage(job.id, job.next_seq, job.epoch, Phase(job.phase))
+            later, stale = (job.next_seq, stale_after_s), True
+    if stale:
+        _send(url, dispatcher, job, message)
+    dispatcher.send_recover(job_id, later[0], later[1])
+    return stale
 
 
 def _send(url: str, dispatcher: Dispatcher, job: JobRow, message: StepMessage) -> None:
-    task_id = dispatcher.send(message, job.proposer)
+    try:
+        task_id = dispatcher.send(message, job.proposer)
+    except Exception as exc:  # the broker: the job stays stored, resumable
+        with transaction(url) as session:
+            row = Jobs(session).get(job.id)
+            if row is not None:
+                row.error = {"step": str(message.phase), "message": f"not enqueued: {exc}"}
+        raise BrokerUnavailableError(job.id, str(exc)) from exc
     with transaction(url) as session:
         row = Jobs(session).get(job.id)
         if row is not None:

@@ -90,13 +90,21 @@ class RunCache:
             run = Run(world=build_world(env, config, proposer, llm, cache), env=env)
             self._runs[job_id] = run
             while len(self._runs) > self.size:
-                self._runs.popitem(last=False)
+                _close(self._runs.popitem(last=False)[1])
         self._runs.move_to_end(job_id)
         return run
 
     def drop(self, job_id: str) -> None:
         """Forget a job: after a failed step or a lost race, this process's copy is suspect."""
-        self._runs.pop(job_id, None)
+        run = self._runs.pop(job_id, None)
+        if run is not None:
+            _close(run)
+
+
+def _close(run: Run) -> None:
+    run.env.close()
+    if run.world.caller is not None:
+        run.world.caller.client.close()
 
 
 def position(state: LoopState) -> tuple[int, int]:

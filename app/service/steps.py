@@ -9,8 +9,9 @@ nothing is recorded twice.
 
 from __future__ import annotations
 
-import traceback
+import logging
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy.orm import Session
@@ -47,7 +48,9 @@ from app.service.runs import (
     state_text,
     transition_count,
 )
+from app.settings import get_settings
 
+RESEND_AFTER_S = 2.0
 # A step whose worker died this many times in a row (a crash, or the hard time limit) is
 # not tried again automatically: the job fails with a message and can be resumed by hand.
 MAX_ATTEMPTS = 3
@@ -60,11 +63,26 @@ class StepOutcome:
     proposer: str = "symbolic"  # routes the next step's queue
 
 
+log = logging.getLogger(__name__)
+
+
+def _aware(moment: datetime) -> datetime:
+    return moment if moment.tzinfo else moment.replace(tzinfo=UTC)
+
+
 class _Superseded(Exception):
     """Another delivery committed this step first, or the job's epoch moved on."""
 
 
-def run_step(url: str, message: StepMessage, cache: RunCache, worker: str) -> StepOutcome:
+def run_step(
+    url: str,
+    message: StepMessage,
+    cache: RunCache,
+    worker: str,
+    hard_limit_s: float | None = None,
+) -> StepOutcome:
+    """Run the step ``message`` names, if the job still waits for it; what to send next."""
+    hard_limit_s = get_settings().task_time_limit_s if hard_limit_s is None else hard_limit_s
     with transaction(url) as session:
         verdict = _admit(session, message)
         if isinstance(verdict, StepOutcome):
@@ -72,25 +90,38 @@ def run_step(url: str, message: StepMessage, cache: RunCache, worker: str) -> St
         job = verdict
         proposer = job.proposer
         spec = (job.env_name, dict(job.env_options), job.proposer, job.config, job.llm)
+        # A claim still "running" after the hard time limit was a worker that died (or was
+        # killed by the limit); a younger one may be a live duplicate, which is not counted.
         died = StepRuns(session).get(job.id, message.seq)
-        crashed_before = died is not None and died.status == "running"
+        crashed_before = (
+            died is not None
+            and died.status == "running"
+            and (utcnow() - _aware(died.started_at)).total_seconds() >= hard_limit_s
+        )
+        # Deaths in a row: a failure recorded or a resume in between starts the count again.
+        crashes = int(died.input.get("crashes", 0)) + 1 if died and crashed_before else 0
         step = StepRuns(session).claim(
             job.id,
             message.seq,
             job.iteration,
             str(message.phase),
-            {"seq": message.seq, "epoch": message.epoch, "phase": str(message.phase)},
+            {
+                "seq": message.seq,
+                "epoch": message.epoch,
+                "phase": str(message.phase),
+                "crashes": crashes,
+            },
             worker,
         )
         if job.status == "queued":
             job.status = "running"
-        step_id, attempt = step.id, step.attempt
+        step_id = step.id
 
-    if crashed_before and attempt > MAX_ATTEMPTS:
+    if crashes >= MAX_ATTEMPTS:
         cache.drop(message.job_id)
         reason = RuntimeError(
-            f"the worker running this step died {attempt - 1} times (a crash, or the hard "
-            "time limit); resume the job to try again"
+            f"the worker running this step died {crashes} times in a row (a crash, or the "
+            "hard time limit); resume the job to try again"
         )
         _record_failure(url, message, step_id, reason)
         return StepOutcome(None, f"failed: {reason}")
@@ -143,7 +174,10 @@ def _admit(session: Session, message: StepMessage) -> JobRow | StepOutcome:
         # Done already. A redelivery after a crash between commit and enqueue must enqueue
         # the successor; if anyone claimed that one already, it is on its way.
         successor_claimed = StepRuns(session).get(job.id, job.next_seq) is not None
-        if job.next_seq == message.seq + 1 and not successor_claimed:
+        # The delivery that committed sent the successor at once; only a redelivery well
+        # after that (a crash between commit and send) must send it again.
+        quiet = (utcnow() - _aware(job.updated_at)).total_seconds() > RESEND_AFTER_S
+        if job.next_seq == message.seq + 1 and not successor_claimed and quiet:
             successor = StepMessage(job.id, job.next_seq, job.epoch, Phase(job.phase))
             note = "skipped: already recorded; successor re-sent"
             return StepOutcome(successor, note, job.proposer)
@@ -206,7 +240,7 @@ def _commit(
         "metrics": _metrics(after, report, session, job_id),
     }
     if phase is Phase.DONE:
-        llm_totals = LLMCalls(session).totals(job_id)
+        llm_totals = LLMCalls(session).totals(job_id)  # every process's calls, not just ours
         record = {**record, **llm_totals}
         values.update(
             status=str(after.status),
@@ -339,10 +373,12 @@ def _summary_metrics(summary: Record) -> dict[str, Any]:
 
 
 def _record_failure(url: str, message: StepMessage, step_id: int, exc: BaseException) -> None:
-    detail = "".join(traceback.format_exception(exc))
+    # The traceback is for the log; users see the error's type and message.
+    log.error("job %s step %d failed", message.job_id, message.seq, exc_info=exc)
+    detail = f"{type(exc).__name__}: {exc}"
     with transaction(url) as session:
         step = session.get(StepRunRow, step_id)
-        if step is not None:
+        if step is not None and step.status == "running":  # not a sibling's success
             step.status, step.error, step.finished_at = "failed", detail, utcnow()
         job = Jobs(session).get(message.job_id)
         if job is not None and job.epoch == message.epoch and job.next_seq == message.seq:

@@ -96,3 +96,33 @@ def test_bad_llm_settings_are_422(
     assert response.status_code == 422, response.text
     (detail,) = response.json()["detail"]
     assert detail["loc"] == loc and words in detail["msg"].lower()
+
+
+def test_only_allowed_key_variables_and_servers(db_url: str, dispatcher: ListDispatcher) -> None:
+    settings = Settings(
+        database_url=db_url,
+        llm_key_env_names="OPENAI_API_KEY,VLLM_KEY",
+        llm_allowed_base_urls="http://127.0.0.1:",
+    )
+    with TestClient(create_app(settings, dispatcher)) as client:
+        secret = {"base_url": "http://127.0.0.1:1/v1", "model": "m", "api_key_env": "PATH"}
+        response = client.post("/api/v1/jobs", json=job_body(proposer="llm", llm=secret))
+        assert response.status_code == 422
+        assert response.json()["detail"][0]["loc"] == ["body", "llm", "api_key_env"]
+        elsewhere = {"base_url": "http://attacker.example/v1", "model": "m"}
+        response = client.post("/api/v1/jobs", json=job_body(proposer="llm", llm=elsewhere))
+        assert response.status_code == 422
+        assert response.json()["detail"][0]["loc"] == ["body", "llm", "base_url"]
+
+
+def test_a_broker_that_is_down_is_a_503_and_the_job_stays_resumable(db_url: str) -> None:
+    class DownBroker(ListDispatcher):
+        def send(self, message: object, proposer: str) -> str:
+            raise ConnectionError("broker unreachable")
+
+    with TestClient(create_app(Settings(database_url=db_url), DownBroker())) as client:
+        response = client.post("/api/v1/jobs", json=job_body())
+        assert response.status_code == 503
+        job_id = response.json()["detail"]["job_id"]
+        job = client.get(f"/api/v1/jobs/{job_id}").json()
+    assert job["status"] == "queued" and "not enqueued" in job["error"]["message"]

@@ -211,18 +211,27 @@ def test_a_failing_step_fails_the_job_with_its_reason_and_resume_retries_it(
 def test_a_step_whose_worker_keeps_dying_fails_the_job_after_max_attempts(
     db_url: str, dispatcher: ListDispatcher
 ) -> None:
-    job = create_job(db_url, blocks_spec(), dispatcher)
-    message = dispatcher.sent.pop(0)
     from app.db.repositories import StepRuns
 
-    # A worker that died mid-step leaves its claim "running"; each redelivery claims again.
-    for _ in range(MAX_ATTEMPTS):
-        with transaction(db_url) as session:
-            StepRuns(session).claim(job.id, 0, 0, "init", {}, "dead")
-    outcome = run_step(db_url, message, RunCache(), "test")
-    assert outcome.next is None and "died 3 times" in outcome.note
+    job = create_job(db_url, blocks_spec(), dispatcher)
+    message = dispatcher.sent.pop(0)
+    # A claim left "running" by workers that died twice in a row already.
+    with transaction(db_url) as session:
+        StepRuns(session).claim(job.id, 0, 0, "init", {"crashes": MAX_ATTEMPTS - 1}, "dead")
+    # Younger than the hard time limit, it may be a live duplicate: not counted, the step runs.
+    assert run_step(db_url, message, RunCache(), "test", hard_limit_s=3600).note == "ran"
+    job = create_job(db_url, blocks_spec(), dispatcher)
+    message = dispatcher.sent.pop()
+    with transaction(db_url) as session:
+        StepRuns(session).claim(job.id, 0, 0, "init", {"crashes": MAX_ATTEMPTS - 1}, "dead")
+    # Older than the limit: the third death in a row.
+    outcome = run_step(db_url, message, RunCache(), "test", hard_limit_s=0)
+    assert outcome.next is None and "died 3 times in a row" in outcome.note
     job = get_job(db_url, job.id)
     assert job.status == "failed" and "resume the job" in job.error["message"]
+    # Resumed, the step gets a fresh count and runs.
+    resume_job(db_url, job.id, dispatcher)
+    assert run_step(db_url, dispatcher.sent.pop(), RunCache(), "test", hard_limit_s=0).note == "ran"
 
 
 def test_recovery_resumes_only_jobs_that_made_no_progress(
