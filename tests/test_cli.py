@@ -218,7 +218,7 @@ def test_worker_and_serve_refuse_bad_options_clearly(tmp_path: Path) -> None:
     assert run.returncode == 2 and "gpu" in run.stderr and "planner" in run.stderr
     assert "Traceback" not in run.stderr
     run = psalmv("serve", "--demo", tmp_path / "missing", "--no-workers")
-    assert run.returncode == 2 and "neither an environment (blocksworld, pddl)" in run.stderr
+    assert run.returncode == 2 and "neither an environment (blocksworld, pddl" in run.stderr
     (tmp_path / "empty").mkdir()
     run = psalmv("serve", "--demo", tmp_path / "empty", "--no-workers")
     assert run.returncode == 2 and "no such file" in run.stderr
