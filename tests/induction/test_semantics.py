@@ -132,3 +132,58 @@ def test_an_action_never_seen_to_succeed_gets_no_semantics() -> None:
     proposal = propose_semantics(DOMAIN, [step("t1", atoms("q t1"), atoms("q t1"))], OBJECTS)
     assert "a" not in proposal.actions
     assert proposal.hypotheses["a"].failures == 1
+
+
+MAP = parse_domain(
+    """
+    (define (domain roads)
+      (:requirements :typing)
+      (:types place)
+      (:predicates (at ?x - place) (road ?x ?y - place) (up ?x ?y - place)
+                   (down ?x ?y - place))
+      (:action go :parameters (?from ?to - place)))
+    """
+)
+
+
+def test_a_mirrored_literal_is_proposed_once_in_parameter_order() -> None:
+    from app.pddl.model import GroundAction
+
+    # road is symmetric and down is the converse of up in every state seen, so
+    # (road ?to ?from) and (down ?to ?from) say nothing that (road ?from ?to), (up ?from ?to)
+    # do not: no observation could tell them apart.
+    static = {
+        Atom("road", ("a", "b")),
+        Atom("road", ("b", "a")),
+        Atom("road", ("b", "c")),
+        Atom("road", ("c", "b")),
+        Atom("up", ("a", "b")),
+        Atom("down", ("b", "a")),
+        Atom("up", ("b", "c")),
+        Atom("down", ("c", "b")),
+    }
+
+    def go(src: str, dst: str) -> Transition:
+        before = frozenset({*static, Atom("at", (src,))})
+        after = frozenset({*static, Atom("at", (dst,))})
+        return Transition(GroundAction("go", (src, dst)), Snapshot(before), Snapshot(after))
+
+    objects = {"place": ("a", "b", "c"), "object": ("a", "b", "c")}
+    proposal = propose_semantics(MAP, [go("a", "b"), go("b", "c")], objects)
+    parts = set(proposal.actions["go"].precondition.parts)  # type: ignore[attr-defined]
+    assert Atom("road", ("?from", "?to")) in parts and Atom("up", ("?from", "?to")) in parts
+    assert Atom("road", ("?to", "?from")) not in parts
+    assert Atom("down", ("?to", "?from")) not in parts
+    # Still kept as consistent: only the proposal leaves them out.
+    kept = {str(lit) for lit in proposal.hypotheses["go"].kept}
+    assert "(road ?to ?from)" in kept and "(down ?to ?from)" in kept
+
+
+def test_a_relation_seen_asymmetric_is_not_mirrored() -> None:
+    from app.induction.symbolic.semantics import mirrored_predicates
+    from app.pddl.model import GroundAction
+
+    state = frozenset({Atom("road", ("a", "b")), Atom("at", ("a",))})
+    after = frozenset({Atom("road", ("a", "b")), Atom("at", ("b",))})
+    step_ = Transition(GroundAction("go", ("a", "b")), Snapshot(state), Snapshot(after))
+    assert ("road", "road") not in mirrored_predicates(MAP, [step_])

@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import math
 import random
 from collections.abc import Callable, Sequence
 from operator import itemgetter
@@ -202,8 +203,8 @@ class _Schema:
         # Positive literals only: an action that changed nothing may have succeeded with no
         # effect to show (a lift stopping where nobody waits), and "it needed (not p)" read
         # from such a no-op would prune the very groundings that work.
-        clauses = _failure_clauses(action, candidates, own)
-        self.clauses = [_compile(action, clause) for clause in _minimal(clauses)]
+        clauses = _minimal(_failure_clauses(action, candidates, own))
+        self.clauses = [_compile(action, clause) for clause in clauses]
         self.known = hypothesis is not None and hypothesis.known
         literals = list(hypothesis.kept) if hypothesis is not None and self.known else candidates
         self.compiled = _compile(action, literals)
@@ -211,17 +212,24 @@ class _Schema:
         self.last_position = [
             max((index[a] for a in lit.atom.args if a in index), default=-1) for lit in literals
         ]
-        suspicion = _suspicion(clauses)
-        self.weights = [_weight(lit) + _name_prior(lit) for lit in literals]
-        # A parameter named like a unary predicate that is false of its object is most
-        # likely the wrong kind of object: that costs more than any relation gains.
-        # A literal false at every failure so far is the prime suspect for what they lacked.
-        always = _always_false(clauses)
-        self.penalties = [
-            _weight(lit) * (PRIOR + 0.5 * suspicion.get(lit, 0.0) + 2.0 * (lit in always))
-            + 3 * _name_prior(lit)
-            for lit in literals
-        ]
+        # The prior of an action never seen to succeed (see ``score``): each candidate
+        # literal is a precondition with a small chance, more when the predicate is named
+        # like its parameter; every failure says one of the literals false then was one.
+        prior = [_prior(lit, len(literals), len(action.parameters)) for lit in literals]
+        self.absent = [math.log1p(-p) for p in prior]
+        position = {lit: i for i, lit in enumerate(literals)}
+        self.clause_index = (
+            [] if self.known else [[position[lit] for lit in clause] for clause in clauses]
+        )
+        posterior = list(prior)
+        for members in self.clause_index:
+            satisfied = -math.expm1(sum(self.absent[i] for i in members))
+            for i in members:
+                posterior[i] = max(posterior[i], min(MAX_POSTERIOR, prior[i] / satisfied))
+        # Beam search ranks partial groundings by the posterior cost of their false literals.
+        # (For a known action: groundings where its kept literals hold.)
+        self.weights = [0.0 for _ in literals]
+        self.penalties = [1.0 if self.known else -math.log1p(-p) for p in posterior]
         confirmed = set(hypothesis.confirmed) if hypothesis is not None else set()
         self.confirmed = [lit in confirmed for lit in literals]
 
@@ -264,17 +272,18 @@ class _Schema:
         args = g.args
         repeated = 0.0 if len(set(args)) == len(args) else 5.0
         if not self.known:
-            if any(not any(_value(c, args, keys) for c in clause) for clause in self.clauses):
-                return None  # every literal false at an earlier failure is still false
             values = [_value(c, args, keys) for c in self.compiled]
-            # A prior with no LLM: preconditions are mostly atoms that relate the
-            # parameters, so true atoms count by how many parameters they tie together,
-            # false ones count against, more once failures have made them suspects.
-            support = sum(w for w, v in zip(self.weights, values, strict=True) if v)
-            against = sum(p for p, v in zip(self.penalties, values, strict=True) if not v)
+            # log P(success) up to a constant, literals independent a priori: no false
+            # literal is a precondition, and each failure's clause keeps one true literal.
+            logp = sum(a for a, v in zip(self.absent, values, strict=True) if not v)
+            for members in self.clause_index:
+                alive = sum(self.absent[i] for i in members if values[i])
+                if alive == 0.0:
+                    return None  # every literal false at an earlier failure is still false
+                logp += math.log(-math.expm1(alive))
             # Actions tend to chain on the objects the last action just changed.
             focus = RECENT_BONUS * len(self.recent.intersection(args))
-            return (TIER_UNKNOWN, support - against + focus - repeated), False
+            return (TIER_UNKNOWN, logp + focus - repeated), False
         values = [_value(c, args, keys) for c in self.compiled]
         false = [i for i, v in enumerate(values) if not v]
         assert self.hypothesis is not None
@@ -288,8 +297,18 @@ class _Schema:
 # Exploration order: an action never seen to succeed, then a test of unconfirmed
 # precondition literals, then more data on an action believed applicable.
 TIER_UNKNOWN, TIER_TEST, TIER_KNOWN, TIER_BLOCKED = 2, 1, 0, -1
-PRIOR = 0.2  # the prior chance that a candidate literal is a precondition
-RECENT_BONUS = 2.0
+PRECONDITIONS_PER_PARAMETER = 1.5  # the expected size of a precondition, per parameter
+MAX_PRIOR, MAX_POSTERIOR = 0.3, 0.95
+NAMED_PRIOR = 0.7  # a unary atom named like its parameter, as (truck ?truck)
+RECENT_BONUS = 0.5
+
+
+def _prior(literal: Literal, n_literals: int, n_parameters: int) -> float:
+    """The prior chance that a candidate literal is a precondition of an unknown action."""
+    if _name_prior(literal):
+        return NAMED_PRIOR
+    expected = PRECONDITIONS_PER_PARAMETER * max(n_parameters, 1)
+    return min(MAX_PRIOR, expected / max(n_literals, 1))
 
 
 NAME_BONUS = 4.0
@@ -318,30 +337,6 @@ def _recently_changed(transitions: Sequence[Transition]) -> frozenset[str]:
             changed = t.before.true_atoms ^ t.after.true_atoms
             return frozenset(arg for atom in changed for arg in atom.args)
     return frozenset()
-
-
-def _weight(literal: Literal) -> float:
-    return 1.0 + len({a for a in literal.atom.args if a.startswith("?")})
-
-
-def _always_false(clauses: list[list[Literal]]) -> set[Literal]:
-    """The literals false at every failure (once there are two failures or more)."""
-    if len(clauses) < 2:
-        return set()
-    common = set(clauses[0])
-    for clause in clauses[1:]:
-        common &= set(clause)
-    return common
-
-
-def _suspicion(clauses: list[list[Literal]]) -> dict[Literal, float]:
-    """How likely each literal is the missing precondition of some failure, in [0, 1):
-    each failure blames its false literals equally (one of them was needed)."""
-    spared: dict[Literal, float] = {}
-    for clause in clauses:
-        for lit in clause:
-            spared[lit] = spared.get(lit, 1.0) * (1.0 - 1.0 / (len(clause) + 1))
-    return {lit: 1.0 - p for lit, p in spared.items()}
 
 
 # Scoring evaluates many literals on many groundings: literals are compiled to a predicate

@@ -134,8 +134,9 @@ def propose_semantics(
     for t in transitions:
         if t.action.name in by_action:
             by_action[t.action.name].append(t)
+    mirrors = mirrored_predicates(skeleton, transitions)
     hypotheses = {
-        a.name: learn_action(skeleton, a, by_action[a.name], objects, caps)
+        a.name: learn_action(skeleton, a, by_action[a.name], objects, caps, mirrors)
         for a in skeleton.actions
     }
     actions = {
@@ -157,6 +158,7 @@ def learn_action(
     transitions: Sequence[Transition],
     objects: Mapping[str, tuple[str, ...]],
     caps: Capabilities,
+    mirrors: frozenset[tuple[str, str]] = frozenset(),
 ) -> ActionHypothesis:
     successes = [t for t in transitions if t.succeeded]
     failures = [t for t in transitions if not t.succeeded]
@@ -164,8 +166,11 @@ def learn_action(
         return ActionHypothesis(action.name, 0, len(failures))
     candidates = candidate_literals(domain, action, negative=caps.negative, equality=caps.equality)
     kept, ruled_out = _split_by_successes(action, candidates, successes)
+    mirrored = _mirror_images(action, kept, mirrors)
     precondition: list[Formula] = [
-        lit.formula() for lit in kept if lit.positive or _blamed(action, lit, failures)
+        lit.formula()
+        for lit in kept
+        if (lit.positive or _blamed(action, lit, failures)) and lit not in mirrored
     ]
     confirmed: list[Literal] = []
     unexplained = 0
@@ -211,6 +216,63 @@ def _split_by_successes(
         )
         (ruled_out if seen_false else kept).append(lit)
     return kept, ruled_out
+
+
+def mirrored_predicates(
+    domain: Domain, transitions: Sequence[Transition]
+) -> frozenset[tuple[str, str]]:
+    """Pairs (p, q) of binary predicates with p(a, b) exactly when q(b, a) in every state
+    seen: a symmetric relation (p = q, as a road map's connected) or a relation and its
+    converse (up and down). (p, q) is listed with p <= q, and only if some p atom was seen."""
+    binary = [p.name for p in domain.predicates if p.arity == 2]
+    if not binary or not transitions:
+        return frozenset()
+    states = {id(s): s for t in transitions for s in (t.before, t.after)}.values()
+    possible = {(p, q) for p in binary for q in binary if p <= q}
+    seen: set[str] = set()
+    for state in states:
+        if state.hidden:
+            continue  # what was hidden may break the pattern: decide on full views only
+        pairs: dict[str, set[tuple[str, ...]]] = {name: set() for name in binary}
+        for atom in state.true_atoms:
+            if atom.predicate in pairs:
+                pairs[atom.predicate].add(atom.args)
+                seen.add(atom.predicate)
+        possible = {(p, q) for p, q in possible if pairs[p] == {(b, a) for a, b in pairs[q]}}
+        if not possible:
+            break
+    return frozenset((p, q) for p, q in possible if p in seen)
+
+
+def _mirror_images(
+    action: Action, kept: list[Literal], mirrors: frozenset[tuple[str, str]]
+) -> set[Literal]:
+    """Kept positive literals that say again what another kept literal says, by a mirrored
+    pair of predicates: (connected ?to ?from) beside (connected ?from ?to), (down ?b ?a)
+    beside (up ?a ?b). No observation can tell them apart; the one whose arguments follow
+    the parameter order is kept, the way domains are usually written."""
+    if not mirrors:
+        return set()
+    order = {p.name: i for i, p in enumerate(action.parameters)}
+    positive = {lit for lit in kept if lit.positive and not lit.equality}
+
+    def rank(lit: Literal) -> tuple[bool, str]:
+        a, b = (order.get(x, len(order)) for x in lit.atom.args)
+        return (a > b, lit.atom.predicate)
+
+    out: set[Literal] = set()
+    for lit in sorted(positive, key=str):
+        if len(lit.atom.args) != 2 or lit in out:
+            continue
+        a, b = lit.atom.args
+        name = lit.atom.predicate
+        for p, q in sorted(mirrors):
+            if name not in (p, q):
+                continue
+            twin = Literal(Atom(q if name == p else p, (b, a)))
+            if twin != lit and twin in positive and twin not in out:
+                out.add(max(lit, twin, key=rank))
+    return out
 
 
 def _blamed(action: Action, literal: Literal, failures: list[Transition]) -> bool:
