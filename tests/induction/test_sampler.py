@@ -1,0 +1,79 @@
+"""The symbolic explorer on hand-made situations: which ground action it tries next."""
+
+from __future__ import annotations
+
+import random
+
+from app.belief import Belief
+from app.induction.evidence import Snapshot, Transition
+from app.induction.modules import SamplingContext
+from app.induction.symbolic.sampler import explore
+from app.induction.symbolic.semantics import propose_semantics
+from app.pddl.model import Atom, GroundAction, Problem, TypedName
+from app.pddl.parser import parse_domain
+
+# Untyped, parameters named ?x ?y ?z: nothing but the observations says which object is what.
+DOMAIN = parse_domain(
+    """
+    (define (domain depot)
+      (:requirements :strips)
+      (:predicates (truck ?x) (crate ?x) (place ?x) (at ?x ?y) (on ?x ?y) (clear ?x))
+      (:action drive :parameters (?x ?y ?z)))
+    """
+)
+NAMES = ("t1", "c1", "c2", "p1", "p2")
+INIT = frozenset(
+    {
+        Atom("truck", ("t1",)),
+        Atom("crate", ("c1",)),
+        Atom("crate", ("c2",)),
+        Atom("place", ("p1",)),
+        Atom("place", ("p2",)),
+        Atom("at", ("t1", "p1")),
+        Atom("at", ("c1", "p1")),
+        Atom("at", ("c2", "p1")),
+        Atom("on", ("c1", "c2")),
+        Atom("clear", ("c1",)),
+    }
+)
+
+
+def context(transitions: list[Transition]) -> SamplingContext:
+    objects = tuple(TypedName(n, ("object",)) for n in NAMES)
+    problem = Problem("p", "depot", objects, INIT, Atom("at", ("t1", "p2")))
+    proposal = propose_semantics(DOMAIN, transitions, {"object": NAMES})
+    return SamplingContext(
+        skeleton=DOMAIN,
+        problem=problem,
+        belief=Belief.empty(DOMAIN),
+        transitions=transitions,
+        proposal=proposal,
+        seed=0,
+        prospection=True,
+        planner_timeout_s=5.0,
+    )
+
+
+def failed(*args: str) -> Transition:
+    return Transition(GroundAction("drive", args), Snapshot(INIT), Snapshot(INIT))
+
+
+def test_each_failure_pushes_the_explorer_towards_what_it_lacked() -> None:
+    # Crates sit on crates and stand at places: the groundings that relate most objects
+    # look best at first. Once they have failed, what they lacked is suspected.
+    history = [failed("c1", "c2", "p1"), failed("c2", "p1", "p2"), failed("c1", "p1", "p2")]
+    trajectory = explore(context(history), random.Random(0))
+    first = trajectory.actions[0]
+    assert first.name == "drive" and first not in [t.action for t in history]
+    # Crates as ?x failed three times, with every relation a crate has: try another kind.
+    assert first.args[0] not in {"c1", "c2"}
+
+
+def test_a_grounding_no_better_than_a_failure_in_the_same_state_is_not_tried() -> None:
+    history = [failed("t1", "p1", "p2")]
+    for _ in range(3):
+        trajectory = explore(context(history), random.Random(1))
+        action = trajectory.actions[0]
+        # Whatever it tries next makes true some literal that was false at the failure.
+        assert action != GroundAction("drive", ("t1", "p1", "p2"))
+        history.append(failed(*action.args))
