@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import random
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from operator import itemgetter
 
 from app.belief import to_domain
@@ -143,28 +143,6 @@ def _by_name(all_ground: list[GroundAction]) -> dict[str, list[GroundAction]]:
     return cached[1]
 
 
-def _groups(absent: Sequence[float], members: Iterable[int]) -> list[tuple[float, int]]:
-    """``members`` as bit masks by their value in ``absent``: (value, mask) pairs."""
-    out: dict[float, int] = {}
-    for i in members:
-        out[absent[i]] = out.get(absent[i], 0) | (1 << i)
-    return sorted(out.items())
-
-
-def _masked_sum(groups: list[tuple[float, int]], mask: int) -> float:
-    """The sum of ``absent`` over the members that ``mask`` selects."""
-    return sum(value * (bits & mask).bit_count() for value, bits in groups)
-
-
-def _departures(transitions: Sequence[Transition]) -> dict[frozenset[Atom], int]:
-    """How often a success left each state seen (full view: the atoms seen true)."""
-    out: dict[frozenset[Atom], int] = {}
-    for t in transitions:
-        if t.succeeded:
-            out[t.before.true_atoms] = out.get(t.before.true_atoms, 0) + 1
-    return out
-
-
 def _failed_pairs(transitions: Sequence[Transition]) -> set[tuple[frozenset[Atom], GroundAction]]:
     return {(t.before.true_atoms, t.action) for t in transitions if not t.succeeded}
 
@@ -182,21 +160,14 @@ def _best_action(
     failures = [t for t in context.transitions if not t.succeeded]
     keys = _state_keys(state)
     recent = _recently_changed(context.transitions)
-    left = _departures(context.transitions)
-    learned = _learned_literals(context.skeleton, hypotheses)
     table = ObjectTable(context.skeleton, context.problem)
     for action in context.skeleton.actions:
-        schema = _Schema(
-            context.skeleton, action, hypotheses.get(action.name), failures, recent, learned
-        )
+        schema = _Schema(context.skeleton, action, hypotheses.get(action.name), failures, recent)
         candidates = list(groundings.get(action.name, ()))
         candidates += [g for g in schema.beam(action, table, keys) if g not in candidates]
         # An action that already failed twice here is likely blocked by something this
-        # state lacks: first change the state with what is known. Each return to this
-        # state (a success that left it) buys two more tries: the state may be one where
-        # little else can be learned.
-        tried = sum(1 for st, g in failed_here if st == state and g.name == action.name)
-        blocked = tried >= 2 * (1 + left.get(state, 0))
+        # state lacks: first change the state with what is known.
+        blocked = sum(1 for st, g in failed_here if st == state and g.name == action.name) >= 2
         for g in candidates:
             if (state, g) in failed_here or g in chosen:
                 continue
@@ -224,7 +195,6 @@ class _Schema:
         hypothesis: ActionHypothesis | None,
         failures: list[Transition],
         recent: frozenset[str],
-        learned: frozenset[_Shape] = frozenset(),
     ) -> None:
         self.hypothesis = hypothesis
         self.recent = recent
@@ -234,6 +204,7 @@ class _Schema:
         # effect to show (a lift stopping where nobody waits), and "it needed (not p)" read
         # from such a no-op would prune the very groundings that work.
         clauses = _minimal(_failure_clauses(action, candidates, own))
+        self.clauses = [_compile(action, clause) for clause in clauses]
         self.known = hypothesis is not None and hypothesis.known
         literals = list(hypothesis.kept) if hypothesis is not None and self.known else candidates
         self.compiled = _compile(action, literals)
@@ -244,39 +215,14 @@ class _Schema:
         # The prior of an action never seen to succeed (see ``score``): each candidate
         # literal is a precondition with a small chance, more when the predicate is named
         # like its parameter; every failure says one of the literals false then was one.
-        total = sum(_arity_weight(lit) for lit in literals)
-        prior = [_prior(lit, total, len(action.parameters)) for lit in literals]
-        # What other actions were seen to need, over parameters of the same name and type
-        # (a skeleton names its parameters consistently: ?v is the vehicle throughout).
-        types = {p.name: p.types for p in action.parameters}
-        prior = [
-            max(p, TRANSFER_PRIOR) if _shape(lit, types) in learned else p
-            for p, lit in zip(prior, literals, strict=True)
-        ]
+        prior = [_prior(lit, len(literals), len(action.parameters)) for lit in literals]
         self.absent = [math.log1p(-p) for p in prior]
         position = {lit: i for i, lit in enumerate(literals)}
-        clause_index = (
+        self.clause_index = (
             [] if self.known else [[position[lit] for lit in clause] for clause in clauses]
         )
-        # Literals false at every failure so far: one of them alone would explain them all,
-        # so they are kept apart from the rest of each clause (see ``score``).
-        common = set(clause_index[0]).intersection(*clause_index[1:]) if clause_index else set()
-        self.common = sorted(common)
-        self.residuals = [[i for i in members if i not in common] for members in clause_index]
-        # log P(every failure explained), the normaliser of P(success), which makes scores of
-        # different actions comparable: an action whose failures all lack one literal that
-        # no grounding makes true is worth little, however many literals its groundings meet.
-        self.log_evidence = (
-            math.log(self._explained(self.common, self.residuals)) if clause_index else 0.0
-        )
-        # The same as bit masks over the literals, grouped by prior: scoring a grounding
-        # then costs one pass over its literals and a few popcounts per clause.
-        self.groups = _groups(self.absent, range(len(literals)))
-        self.clause_masks = [sum(1 << i for i in members) for members in clause_index]
-        self.common_groups = _groups(self.absent, self.common)
-        self.residual_groups = [_groups(self.absent, r) for r in self.residuals]
         posterior = list(prior)
-        for members in clause_index:
+        for members in self.clause_index:
             satisfied = -math.expm1(sum(self.absent[i] for i in members))
             for i in members:
                 posterior[i] = max(posterior[i], min(MAX_POSTERIOR, prior[i] / satisfied))
@@ -284,19 +230,8 @@ class _Schema:
         # (For a known action: groundings where its kept literals hold.)
         self.weights = [0.0 for _ in literals]
         self.penalties = [1.0 if self.known else -math.log1p(-p) for p in posterior]
-        self.repeated_cost = 3.0 if self.known else REPEATED * REPEATED_UNKNOWN
         confirmed = set(hypothesis.confirmed) if hypothesis is not None else set()
         self.confirmed = [lit in confirmed for lit in literals]
-
-    def _explained(self, common: Sequence[int], residuals: Sequence[Sequence[int]]) -> float:
-        """P(each failure had a precondition among these literals false), literals
-        independent: one of ``common`` (false at every failure) is one, or else each
-        failure's residual clause holds one (clauses taken as independent)."""
-        missing = math.exp(sum(self.absent[i] for i in common))
-        rest = 1.0
-        for members in residuals:
-            rest *= -math.expm1(sum(self.absent[i] for i in members)) if members else 0.0
-        return (1.0 - missing) + missing * rest
 
     def beam(
         self, action: Action, table: ObjectTable, keys: set[_Key], width: int = BEAM_WIDTH
@@ -311,12 +246,12 @@ class _Schema:
             grown: list[tuple[float, tuple[str, ...]]] = []
             for score, partial in beams:
                 for obj in table.of_types(param.types):
+                    if obj in partial:
+                        continue
                     args = (*partial, obj)
                     gain = 0.0
                     for (key, positive), w, p in by_arity[position]:
                         gain += w if (key(args) in keys) == positive else -p
-                    if obj in partial:
-                        gain -= self.repeated_cost
                     grown.append((score + gain, args))
             grown.sort(key=lambda item: -item[0])
             beams = grown[:width]
@@ -335,29 +270,20 @@ class _Schema:
         self, g: GroundAction, keys: set[tuple[str, tuple[str, ...]]]
     ) -> tuple[tuple[int, float], bool] | None:
         args = g.args
-        repeated = 0.0 if len(set(args)) == len(args) else REPEATED
+        repeated = 0.0 if len(set(args)) == len(args) else 5.0
         if not self.known:
-            mask = 0
-            for bit, (key, positive) in enumerate(self.compiled):
-                if (key(args) in keys) == positive:
-                    mask |= 1 << bit
-            if any(not mask & clause for clause in self.clause_masks):
-                return None  # every literal false at an earlier failure is still false
-            # log P(success) given the failures, literals independent a priori: no false
-            # literal is a precondition, and what the failures lacked is among the true ones.
-            logp = _masked_sum(self.groups, ~mask)
-            if self.residual_groups:
-                missing = math.exp(_masked_sum(self.common_groups, mask))
-                rest = 1.0
-                for groups in self.residual_groups:
-                    rest *= -math.expm1(_masked_sum(groups, mask))
-                explained = (1.0 - missing) + missing * rest
-                logp += math.log(max(explained, 1e-300)) - self.log_evidence
+            values = [(key(args) in keys) == positive for key, positive in self.compiled]
+            # log P(success) up to a constant, literals independent a priori: no false
+            # literal is a precondition, and each failure's clause keeps one true literal.
+            logp = sum(a for a, v in zip(self.absent, values, strict=True) if not v)
+            for members in self.clause_index:
+                alive = sum(self.absent[i] for i in members if values[i])
+                if alive == 0.0:
+                    return None  # every literal false at an earlier failure is still false
+                logp += math.log(-math.expm1(alive))
             # Actions tend to chain on the objects the last action just changed.
             focus = RECENT_BONUS * len(self.recent.intersection(args))
-            # One object in two parameters is rarer, not impossible (a count that is also
-            # a floor number).
-            return (TIER_UNKNOWN, logp + focus - repeated * REPEATED_UNKNOWN), False
+            return (TIER_UNKNOWN, logp + focus - repeated), False
         values = [(key(args) in keys) == positive for key, positive in self.compiled]
         false = [i for i, v in enumerate(values) if not v]
         assert self.hypothesis is not None
@@ -374,47 +300,15 @@ TIER_UNKNOWN, TIER_TEST, TIER_KNOWN, TIER_BLOCKED = 2, 1, 0, -1
 PRECONDITIONS_PER_PARAMETER = 1.5  # the expected size of a precondition, per parameter
 MAX_PRIOR, MAX_POSTERIOR = 0.3, 0.95
 NAMED_PRIOR = 0.7  # a unary atom named like its parameter, as (truck ?truck)
-RECENT_BONUS = 1.0
-REPEATED = 5.0  # the cost of one object in two parameters, in the score of a known action
-REPEATED_UNKNOWN = 0.3  # the same as a factor of log P, for an action never seen to work
+RECENT_BONUS = 0.5
 
 
-def _prior(literal: Literal, total_weight: float, n_parameters: int) -> float:
-    """The prior chance that a candidate literal is a precondition of an unknown action:
-    the expected size of a precondition shared out by ``_arity_weight``."""
+def _prior(literal: Literal, n_literals: int, n_parameters: int) -> float:
+    """The prior chance that a candidate literal is a precondition of an unknown action."""
     if _name_prior(literal):
         return NAMED_PRIOR
     expected = PRECONDITIONS_PER_PARAMETER * max(n_parameters, 1)
-    return min(MAX_PRIOR, expected * _arity_weight(literal) / max(total_weight, 1.0))
-
-
-TRANSFER_PRIOR = 0.5
-
-# A literal by predicate and, per argument, the parameter's name and types (or a constant).
-_Shape = tuple[str, tuple[tuple[str, tuple[str, ...]], ...]]
-
-
-def _shape(literal: Literal, types: dict[str, tuple[str, ...]]) -> _Shape:
-    return (literal.atom.predicate, tuple((a, types.get(a, ())) for a in literal.atom.args))
-
-
-def _learned_literals(domain: Domain, hypotheses: dict[str, ActionHypothesis]) -> frozenset[_Shape]:
-    """The positive precondition atoms of the actions seen to succeed, as shapes."""
-    out: set[_Shape] = set()
-    for name, hypothesis in hypotheses.items():
-        if not hypothesis.known:
-            continue
-        types = {p.name: p.types for p in domain.action(name).parameters}
-        for part in hypothesis.precondition:
-            if isinstance(part, Atom):
-                out.add(_shape(Literal(part), types))
-    return frozenset(out)
-
-
-def _arity_weight(literal: Literal) -> float:
-    """Preconditions are mostly atoms that relate the parameters: an atom counts by how many
-    parameters it ties together."""
-    return 1.0 + len({a for a in literal.atom.args if a.startswith("?")})
+    return min(MAX_PRIOR, expected / max(n_literals, 1))
 
 
 NAME_BONUS = 4.0
