@@ -301,5 +301,26 @@ def worker_command(
     os.execv(argv[0], argv)
 
 
+@cli.command("eval")
+def eval_command(
+    api: Annotated[str, typer.Option(help="The service's base URL.")] = "http://127.0.0.1:8000",
+    suite: Annotated[
+        str, typer.Option(help="A shipped suite (smoke, paper, ipc) or a YAML file.")
+    ] = ("smoke"),
+    repeat: Annotated[
+        int | None, typer.Option(help="Runs per entry (seeds seed..seed+N-1).")
+    ] = None,
+    concurrency: Annotated[int, typer.Option(help="Jobs in flight at once.")] = 2,
+    out: Annotated[
+        Path | None, typer.Option(help="Results folder (default out/eval/SUITE).")
+    ] = None,
+    poll: Annotated[float, typer.Option(help="Seconds between polls.")] = 1.0,
+) -> None:
+    """Run a suite of jobs over the REST API; write results.csv, results.md and a plot."""
+    from app.evaluation.command import run_eval
+
+    raise typer.Exit(run_eval(api, suite, repeat, concurrency, out, poll))
+
+
 def main() -> None:
     cli()

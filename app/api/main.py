@@ -5,8 +5,11 @@ from __future__ import annotations
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
 
+from app.api.history_routes import history
 from app.api.routes import health, router
+from app.dashboard.pages import STATIC, pages
 from app.plugins import load_plugins
 from app.service.dispatch import Dispatcher
 from app.settings import Settings, get_settings
@@ -26,6 +29,9 @@ def create_app(settings: Settings | None = None, dispatcher: Dispatcher | None =
         dispatcher = CeleryDispatcher(create_celery(api.state.settings))
     api.state.dispatcher = dispatcher
     api.include_router(router)
+    api.include_router(history)
+    api.include_router(pages)
+    api.mount("/static", StaticFiles(directory=STATIC), name="static")
     api.include_router(health)
     api.include_router(health, prefix="/api/v1")
 

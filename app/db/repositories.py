@@ -401,3 +401,80 @@ class LLMCalls:
             )
             or 0
         )
+
+
+# --------------------------------------------------------------------------- dashboard reads
+
+
+def filtered_jobs(
+    session: Session,
+    status: str | None = None,
+    env_name: str | None = None,
+    proposer: str | None = None,
+    limit: int = 100,
+) -> list[JobRow]:
+    """Newest first, narrowed by any of status, environment and proposer."""
+    query = select(JobRow).order_by(JobRow.created_at.desc(), JobRow.id.desc())
+    if status:
+        query = query.where(JobRow.status == status)
+    if env_name:
+        query = query.where(JobRow.env_name == env_name)
+    if proposer:
+        query = query.where(JobRow.proposer == proposer)
+    return list(session.scalars(query.limit(limit)))
+
+
+def belief_series(session: Session, job_id: str) -> list[tuple[int, int, float | None]]:
+    """(iteration, uncertain nodes, F1) of every belief snapshot, oldest first."""
+    rows = session.execute(
+        select(BeliefSnapshotRow.iteration, BeliefSnapshotRow.uncertain_nodes, BeliefSnapshotRow.f1)
+        .where(BeliefSnapshotRow.job_id == job_id)
+        .order_by(BeliefSnapshotRow.id)
+    )
+    return [(int(i), int(u), None if f is None else float(f)) for i, u, f in rows]
+
+
+def beliefs_by_iteration(session: Session, job_id: str) -> dict[int, dict[str, Any]]:
+    """The last belief snapshot of each iteration."""
+    rows = session.execute(
+        select(BeliefSnapshotRow.iteration, BeliefSnapshotRow.belief)
+        .where(BeliefSnapshotRow.job_id == job_id)
+        .order_by(BeliefSnapshotRow.id)
+    )
+    return {int(iteration): dict(belief) for iteration, belief in rows}
+
+
+def actions_per_iteration(session: Session, job_id: str) -> dict[int, int]:
+    """How many actions were executed in each iteration."""
+    rows = session.execute(
+        select(ExecutedActionRow.iteration, func.count())
+        .where(ExecutedActionRow.job_id == job_id)
+        .group_by(ExecutedActionRow.iteration)
+    )
+    return {int(iteration): int(count) for iteration, count in rows}
+
+
+def observation_index(session: Session, job_id: str) -> list[tuple[int, int, str, bool]]:
+    """(id, step run id, kind, has an image) of the job's observations, without the images."""
+    rows = session.execute(
+        select(
+            ObservationRow.id,
+            ObservationRow.step_run_id,
+            ObservationRow.kind,
+            ObservationRow.image.is_not(None),
+        )
+        .where(ObservationRow.job_id == job_id)
+        .order_by(ObservationRow.id)
+    )
+    return [(int(i), int(s), str(k), bool(has)) for i, s, k, has in rows]
+
+
+def last_plan(session: Session, job_id: str) -> list[Any] | None:
+    """The plan of the job's last planner run that found one."""
+    plan: list[Any] | None = session.scalars(
+        select(PlannerRunRow.plan)
+        .where(PlannerRunRow.job_id == job_id, PlannerRunRow.plan.is_not(None))
+        .order_by(PlannerRunRow.id.desc())
+        .limit(1)
+    ).one_or_none()
+    return plan
