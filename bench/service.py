@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import os
 import platform
 import subprocess
 import sys
@@ -32,6 +33,8 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+# A Redis database of its own: the test suite flushes its database (11) when it starts.
+os.environ.setdefault("PSALMV_TEST_REDIS_DB", "12")
 
 import httpx  # noqa: E402
 
