@@ -88,6 +88,8 @@ def _label(node: Json, key: tuple[str, ...]) -> str:
         suffix = ""
         if variables:
             suffix = " (" + " ".join(str(v.get("name", v)) for v in variables) + ")"
+        if node["connector"] == "when" and ":" in key[-1]:
+            return "when " + key[-1].split(":", 1)[1]  # the condition, as the key writes it
         return f"{node['connector']}{suffix}"
     return key[-1]
 

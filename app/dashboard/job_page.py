@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
@@ -33,9 +34,38 @@ class VersionLine:
     sha256: str
 
 
+TASK_NAME = re.compile(r"\(\s*(?:domain|problem)\s+([^\s()]+)", re.IGNORECASE)
+ABLATIONS = ("prospection", "error_prediction", "problem_check", "hard_evidence")
+
+
+def task_label(job: JobRow) -> str:
+    """What the job works on: the PDDL domain and problem names where it has them."""
+    names = []
+    for option in ("domain", "problem"):
+        text = job.env_options.get(option)
+        found = TASK_NAME.search(text[:2000]) if isinstance(text, str) else None
+        if found:
+            names.append(found.group(1))
+    return " / ".join(names)
+
+
+def settings_line(job: JobRow) -> str:
+    """The job's budget and the ablations switched off, from its stored loop config."""
+    config = job.config
+    budget = ", ".join(
+        f"{key.replace('_', ' ')} {config[key]}"
+        for key in ("max_iterations", "max_steps", "planner_timeout_s", "max_wall_s")
+        if key in config
+    )
+    off = [name.replace("_", " ") for name in ABLATIONS if config.get(name) is False]
+    return budget + (f"; without {', '.join(off)}" if off else "; no ablation")
+
+
 @dataclass(frozen=True)
 class JobPage:
     job: dict[str, Any]  # as the JSON API shows it
+    task: str
+    settings: str
     active: bool
     timeline: list[IterationView]
     plots: list[str]  # inline SVG
@@ -86,6 +116,8 @@ def load_job_page(
                 diff = [f"! {exc} not found"]
         return JobPage(
             job=job_view(job, base),
+            task=task_label(job),
+            settings=settings_line(job),
             active=job.status in ACTIVE,
             timeline=timeline,
             plots=_plots(series),

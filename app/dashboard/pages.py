@@ -12,7 +12,7 @@ from fastapi.templating import Jinja2Templates
 
 from app.api.routes import STATUSES, SettingsDep
 from app.api.views import job_view
-from app.dashboard.job_page import age, load_job_page
+from app.dashboard.job_page import age, load_job_page, task_label
 from app.db.engine import reading
 from app.db.repositories import ACTIVE, filtered_jobs
 from app.envs.registry import available_environments
@@ -45,7 +45,7 @@ def job_list(
         status = None
     with reading(settings.resolved_database_url) as session:
         rows = filtered_jobs(session, status or None, env or None, backend or None, limit=200)
-        jobs = [job_view(row, _base(request)) for row in rows]
+        jobs = [{**job_view(row, _base(request)), "task": task_label(row)} for row in rows]
     context = {
         "jobs": jobs,
         "any_active": any(j["status"] in ACTIVE for j in jobs),

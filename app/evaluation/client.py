@@ -10,7 +10,12 @@ TERMINAL = frozenset({"succeeded", "exhausted", "failed", "cancelled"})
 
 
 class ApiError(Exception):
-    """The API refused a request or could not be reached; the message says which and why."""
+    """The API refused a request (``status``) or could not be reached (``status`` None); the
+    message says which and why."""
+
+    def __init__(self, message: str, status: int | None = None) -> None:
+        super().__init__(message)
+        self.status = status
 
 
 class ApiClient:
@@ -33,7 +38,7 @@ class ApiClient:
         try:
             return self._call("GET", f"/api/v1/jobs/{job_id}")
         except ApiError as exc:
-            if "404" in str(exc):
+            if exc.status == 404:
                 return None
             raise
 
@@ -43,7 +48,10 @@ class ApiClient:
         except httpx.HTTPError as exc:
             raise ApiError(f"{method} {self.base}{path}: {type(exc).__name__}: {exc}") from None
         if response.status_code >= 400:
-            raise ApiError(f"{method} {path}: {response.status_code} {describe(response)}")
+            raise ApiError(
+                f"{method} {path}: {response.status_code} {describe(response)}",
+                response.status_code,
+            )
         body: dict[str, Any] = response.json()
         return body
 

@@ -85,7 +85,7 @@ def _submit(client: ApiClient, run: Run, record: RunState, bar: ProgressBar) -> 
     try:
         job = client.submit(run.request)
     except ApiError as exc:
-        if "422" in str(exc):  # the request itself is wrong: report it, do not retry
+        if exc.status == 422:  # the request itself is wrong: report it, do not retry
             record.status, record.error = "rejected", str(exc)
             bar.note(f"{run.key}: rejected: {exc}")
             return

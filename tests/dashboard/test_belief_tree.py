@@ -44,6 +44,22 @@ def test_nesting_and_changes() -> None:
     assert trees.changed == 4  # one moved, two new, one dropped
 
 
+def test_a_when_shows_its_condition() -> None:
+    belief = snapshot(
+        {
+            ("eff", "forall:(?q0 - p)"): "forall",
+            ("eff", "forall:(?q0 - p)", "when:(and (in ?q0))"): "when",
+            ("eff", "forall:(?q0 - p)", "when:(and (in ?q0))", "(out ?q0)"): 0.5,
+        }
+    )
+    belief["actions"]["pick"]["effect"][0]["variables"] = [{"name": "?q0", "types": ["p"]}]
+    (trees,) = action_trees(belief, None)
+    (forall,) = trees.effect.children
+    (when,) = forall.children
+    assert forall.label == "forall (?q0)" and when.label == "when (and (in ?q0))"
+    assert when.children[0].label == "(out ?q0)"
+
+
 def test_first_snapshot_has_nothing_to_compare() -> None:
     (trees,) = action_trees(snapshot({("pre", "(clear ?x)"): 0.5}), None)
     (clear,) = trees.precondition.children

@@ -134,9 +134,15 @@ def test_job_page_renders_trees_plots_images_and_downloads(
     print(f"screenshots: {tmp_path / 'job.png'}, {tmp_path / 'jobs.png'}")
 
 
-def test_image_area_without_images(service: str, page: Any) -> None:
+@pytest.fixture(scope="module")
+def finished_pddl(service: str) -> str:
     job_id = submit(service)
-    wait_for(service, job_id)
+    assert wait_for(service, job_id)["status"] == "succeeded"
+    return job_id
+
+
+def test_image_area_without_images(service: str, finished_pddl: str, page: Any) -> None:
+    job_id = finished_pddl
     page.goto(f"{service}/jobs/{job_id}")
     area = page.locator(".iteration[open] .images")
     assert area.locator("img").count() == 0
@@ -173,9 +179,10 @@ def test_live_progress_cancel_and_resume(service: str, page: Any) -> None:
     )
 
 
-def test_conflict_is_shown_as_the_api_states_it(service: str, page: Any) -> None:
-    job_id = submit(service)
-    wait_for(service, job_id)
+def test_conflict_is_shown_as_the_api_states_it(
+    service: str, finished_pddl: str, page: Any
+) -> None:
+    job_id = finished_pddl
     page.goto(f"{service}/jobs/{job_id}")
     # The resume button is disabled for a finished job; send the request the script sends.
     page.evaluate(
@@ -221,4 +228,5 @@ def test_submit_form_shows_the_apis_errors_and_submits(
     job_id = page.url.rsplit("/", 1)[1]
     job = httpx.get(f"{service}/api/v1/jobs/{job_id}", timeout=10).json()
     assert job["seed"] == 7
-    wait_for(service, job_id)
+    assert "without prospection" in page.locator("#job-settings").inner_text()
+    httpx.post(f"{service}/api/v1/jobs/{job_id}/cancel", timeout=10)  # leave nothing running

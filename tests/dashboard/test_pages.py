@@ -51,6 +51,17 @@ def test_job_page_has_every_section(finished: Finished) -> None:
     assert "no observation images (this environment renders none)" in html
     assert "predicted error" in html and "planner" in html
     assert 'data-active="false"' in html  # finished: the script stops refreshing
+    assert '<dd id="job-task">BLOCKS / BLOCKS-4-1</dd>' in html
+    assert "max iterations 100" in html and "no ablation" in html
+
+
+def test_job_list_and_page_name_the_task_and_ablations(finished: Finished) -> None:
+    job_id = finished.run(ablations={"prospection": False, "error_prediction": True})
+    html = finished.api.get(f"/jobs/{job_id}").text
+    assert "; without prospection</p>" in html
+    listing = finished.api.get("/").text
+    row = next(r for r in listing.split("<tr") if job_id[:8] in r)
+    assert "<td>BLOCKS / BLOCKS-4-1</td>" in row
 
 
 def test_belief_changes_and_chosen_diff(finished: Finished) -> None:
