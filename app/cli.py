@@ -25,6 +25,7 @@ from app.pddl.model import Domain, Plan, Problem
 from app.pddl.parser import parse_domain, parse_plan, parse_problem
 from app.pddl.simulator import validate_plan
 from app.planner import DEFAULT_SEARCH, PlannerUnavailableError, plan
+from app.plugins import PluginError
 
 cli = typer.Typer(
     name="psalmv",
@@ -54,6 +55,7 @@ def _user_errors() -> Iterator[None]:
             PDDLError,
             PlannerUnavailableError,
             RetrievalUnavailableError,
+            PluginError,
             ValueError,
         ) as exc:
             _print_warnings(caught)
@@ -316,9 +318,12 @@ def serve_command(
     ] = None,
 ) -> None:
     """The API and its workers: SQLite and a filesystem broker unless PSALMV_* say otherwise."""
+    from app.plugins import load_plugins
     from app.serve import run_service
+    from app.settings import get_settings
 
     with _user_errors():
+        load_plugins(get_settings())  # a plugin that cannot be imported is the user's to fix
         demo_job = _demo_request(demo) if demo is not None else None
     raise typer.Exit(run_service(host, port, start_embedded_workers=workers, demo=demo_job))
 

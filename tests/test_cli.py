@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -217,6 +218,15 @@ def test_worker_and_serve_refuse_bad_options_clearly(tmp_path: Path) -> None:
     run = psalmv("worker", "--queues", "env,gpu")
     assert run.returncode == 2 and "gpu" in run.stderr and "planner" in run.stderr
     assert "Traceback" not in run.stderr
+    plugged = subprocess.run(
+        [sys.executable, "-m", "app", "serve", "--no-workers"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={**os.environ, "PSALMV_PLUGINS": "no_such_plugin_module"},
+    )
+    assert plugged.returncode == 2 and "cannot import 'no_such_plugin_module'" in plugged.stderr
+    assert "Traceback" not in plugged.stderr
     run = psalmv("serve", "--demo", tmp_path / "missing", "--no-workers")
     assert run.returncode == 2 and "neither an environment (blocksworld, pddl" in run.stderr
     (tmp_path / "empty").mkdir()
