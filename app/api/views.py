@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from datetime import UTC, datetime
+from datetime import datetime
 from typing import Any
 
 from app.db.models import (
@@ -12,6 +12,7 @@ from app.db.models import (
     ObservationRow,
     PlannerRunRow,
     StepRunRow,
+    as_utc,
 )
 
 METRIC_KEYS = ("f1", "precision", "recall", "nr", "nes", "goal_reached")
@@ -21,7 +22,7 @@ def iso(moment: datetime | None) -> str | None:
     """ISO 8601 in UTC (SQLite hands back naive datetimes; they were written in UTC)."""
     if moment is None:
         return None
-    return (moment if moment.tzinfo else moment.replace(tzinfo=UTC)).isoformat()
+    return as_utc(moment).isoformat()
 
 
 def job_view(job: JobRow, base: str) -> dict[str, Any]:

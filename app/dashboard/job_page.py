@@ -12,7 +12,7 @@ from app.dashboard.belief_tree import ActionTrees, action_trees
 from app.dashboard.plots import Series, line_plot
 from app.dashboard.timeline import IterationView, build_timeline
 from app.db.engine import reading
-from app.db.models import DomainVersionRow, JobRow, ProblemVersionRow
+from app.db.models import DomainVersionRow, JobRow, ProblemVersionRow, as_utc
 from app.db.repositories import (
     ACTIVE,
     Iterations,
@@ -190,8 +190,7 @@ def _plots(series: list[Any]) -> list[str]:
 def age(job: JobRow | dict[str, Any], now: datetime | None = None) -> str:
     """'12 s', '5 min', '3 h', '2 d' since the job was created."""
     created = job["created_at"] if isinstance(job, dict) else job.created_at.isoformat()
-    moment = datetime.fromisoformat(str(created))
-    moment = moment if moment.tzinfo else moment.replace(tzinfo=UTC)
+    moment = as_utc(datetime.fromisoformat(str(created)))
     seconds = max(0, int(((now or datetime.now(UTC)) - moment).total_seconds()))
     for unit, size in (("d", 86400), ("h", 3600), ("min", 60)):
         if seconds >= size:

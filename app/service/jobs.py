@@ -13,7 +13,7 @@ from datetime import UTC, datetime
 from typing import Any
 
 from app.db.engine import reading, transaction
-from app.db.models import JobRow, utcnow
+from app.db.models import JobRow, as_utc, utcnow
 from app.db.repositories import ACTIVE, Jobs
 from app.envs import make_environment
 from app.induction.backends import check_proposer
@@ -138,7 +138,7 @@ def schedule_recovery(url: str, dispatcher: Dispatcher, stale_after_s: float) ->
     many were scheduled."""
     now = datetime.now(UTC)
     with transaction(url) as session:
-        jobs = [(j.id, j.next_seq, _aware(j.updated_at)) for j in Jobs(session).active()]
+        jobs = [(j.id, j.next_seq, as_utc(j.updated_at)) for j in Jobs(session).active()]
     for job_id, seq, updated in jobs:
         age = (now - updated).total_seconds()
         dispatcher.send_recover(job_id, seq, max(0.0, stale_after_s - age))
@@ -154,7 +154,7 @@ def recover_if_stale(
         job = Jobs(session).locked(job_id)
         if job is None or job.status not in ACTIVE:
             return False
-        age = (datetime.now(UTC) - _aware(job.updated_at)).total_seconds()
+        age = (datetime.now(UTC) - as_utc(job.updated_at)).total_seconds()
         if job.next_seq != seen_seq or age < stale_after_s:
             later = job.next_seq, max(stale_after_s - age, 1.0)
             stale = False
@@ -182,8 +182,3 @@ def _send(url: str, dispatcher: Dispatcher, job: JobRow, message: StepMessage) -
         row = Jobs(session).get(job.id)
         if row is not None:
             row.celery_task_id = task_id
-
-
-def _aware(moment: datetime) -> datetime:
-    """SQLite returns naive datetimes; they were written in UTC."""
-    return moment if moment.tzinfo else moment.replace(tzinfo=UTC)

@@ -11,13 +11,19 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy.orm import Session
 
 from app.db.engine import reading, transaction
-from app.db.models import DomainVersionRow, JobRow, ProblemVersionRow, StepRunRow, utcnow
+from app.db.models import (
+    DomainVersionRow,
+    JobRow,
+    ProblemVersionRow,
+    StepRunRow,
+    as_utc,
+    utcnow,
+)
 from app.db.repositories import (
     ACTIVE,
     Beliefs,
@@ -66,10 +72,6 @@ class StepOutcome:
 log = logging.getLogger(__name__)
 
 
-def _aware(moment: datetime) -> datetime:
-    return moment if moment.tzinfo else moment.replace(tzinfo=UTC)
-
-
 class _Superseded(Exception):
     """Another delivery committed this step first, or the job's epoch moved on."""
 
@@ -96,7 +98,7 @@ def run_step(
         crashed_before = (
             died is not None
             and died.status == "running"
-            and (utcnow() - _aware(died.started_at)).total_seconds() >= hard_limit_s
+            and (utcnow() - as_utc(died.started_at)).total_seconds() >= hard_limit_s
         )
         # Deaths in a row: a failure recorded or a resume in between starts the count again.
         crashes = int(died.input.get("crashes", 0)) + 1 if died and crashed_before else 0
@@ -176,7 +178,7 @@ def _admit(session: Session, message: StepMessage) -> JobRow | StepOutcome:
         successor_claimed = StepRuns(session).get(job.id, job.next_seq) is not None
         # The delivery that committed sent the successor at once; only a redelivery well
         # after that (a crash between commit and send) must send it again.
-        quiet = (utcnow() - _aware(job.updated_at)).total_seconds() > RESEND_AFTER_S
+        quiet = (utcnow() - as_utc(job.updated_at)).total_seconds() > RESEND_AFTER_S
         if job.next_seq == message.seq + 1 and not successor_claimed and quiet:
             successor = StepMessage(job.id, job.next_seq, job.epoch, Phase(job.phase))
             note = "skipped: already recorded; successor re-sent"
