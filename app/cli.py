@@ -226,6 +226,12 @@ def run_command(
     no_error_prediction: bool = False,
     no_problem_check: bool = False,
     no_hard_evidence: bool = False,
+    explore_after_goal: Annotated[
+        bool, typer.Option(help="Keep learning after the goal is reached, while budgets last.")
+    ] = False,
+    stepwise_check: Annotated[
+        bool, typer.Option(help="Stop a plan at the first outcome the model did not predict.")
+    ] = False,
     observability: Annotated[str | None, typer.Option(help="full or masked.")] = None,
     llm_base_url: Annotated[
         str | None, typer.Option(help="OpenAI-compatible server, e.g. http://host:8000/v1.")
@@ -268,6 +274,8 @@ def run_command(
             error_prediction=not no_error_prediction,
             problem_check=not no_problem_check,
             hard_evidence=not no_hard_evidence,
+            explore_after_goal=explore_after_goal,
+            stepwise_check=stepwise_check,
         )
         llm = None
         if llm_base_url or llm_model:

@@ -5,7 +5,9 @@
 
 Rows: tasks 1-3 at seed 0 with no mishaps, then each task over N seeds with mishaps
 (``failure_rate``; hard evidence off, since a mishap can contradict a true precondition),
-each run capped at 300 steps and ``--wall`` seconds.
+each once with resets and once reset-free (``reset_free``: no resets, the problem file rebuilt
+from the current observation, a step-wise check), each run capped at 300 steps and
+``--wall`` seconds.
 Results go to ``bench/results/envs.md``.
 """
 
@@ -29,10 +31,11 @@ from app.induction.runner import induce  # noqa: E402
 from app.induction.state import LoopConfig  # noqa: E402
 
 
-def run(task: int, seed: int, failure_rate: float, wall_s: float = 120.0) -> dict[str, Any]:
-    env = make_environment(
-        "blocksworld", {"task": task, "seed": seed, "failure_rate": failure_rate}
-    )
+def run(
+    task: int, seed: int, failure_rate: float, wall_s: float = 120.0, reset_free: bool = False
+) -> dict[str, Any]:
+    options = {"task": task, "seed": seed, "failure_rate": failure_rate, "reset_free": reset_free}
+    env = make_environment("blocksworld", options)
     config = LoopConfig(
         seed=seed, hard_evidence=failure_rate == 0, max_wall_s=wall_s, max_steps=300
     )
@@ -41,6 +44,7 @@ def run(task: int, seed: int, failure_rate: float, wall_s: float = 120.0) -> dic
         "task": task,
         "seed": seed,
         "failure_rate": failure_rate,
+        "reset_free": reset_free,
         "status": summary["status"],
         "f1": summary["f1"],
         "gc": summary["measures"]["gc"],
@@ -56,9 +60,17 @@ def main() -> None:
     parser.add_argument("--wall", type=float, default=120.0, help="seconds per run at most")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
-    clean = [run(task, 0, 0.0) for task in (1, 2, 3)]
-    noisy = [run(t, s, args.failure_rate, args.wall) for t in (1, 2, 3) for s in range(args.seeds)]
-    write(args, clean, noisy)
+    groups = {}
+    for free in (False, True):
+        groups[free] = (
+            [run(task, 0, 0.0, args.wall, free) for task in (1, 2, 3)],
+            [
+                run(t, s, args.failure_rate, args.wall, free)
+                for t in (1, 2, 3)
+                for s in range(args.seeds)
+            ],
+        )
+    write(args, groups)
 
 
 def mean(rows: list[dict[str, Any]], key: str) -> float:
@@ -66,7 +78,8 @@ def mean(rows: list[dict[str, Any]], key: str) -> float:
 
 
 def write(
-    args: argparse.Namespace, clean: list[dict[str, Any]], noisy: list[dict[str, Any]]
+    args: argparse.Namespace,
+    groups: dict[bool, tuple[list[dict[str, Any]], list[dict[str, Any]]]],
 ) -> None:
     commit = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
@@ -79,21 +92,29 @@ def write(
         "",
         "| setting | runs | mean F1 | mean GC | mean NES | mean NR | paper (GPT-4o) | target |",
         "|---|---|---|---|---|---|---|---|",
-        f"| tasks 1-3, no mishaps | {len(clean)} | {100 * mean(clean, 'f1'):.1f} | "
-        f"{100 * mean(clean, 'gc'):.1f} | {mean(clean, 'nes'):.1f} | {mean(clean, 'nr'):.1f} | "
-        "F1 100, GC 66.7, NES 9.3 | F1 100, GC 100, NES <= 9.3 |",
-        f"| tasks 1-3, failure_rate {args.failure_rate}, {args.seeds} seeds | {len(noisy)} | "
-        f"{100 * mean(noisy, 'f1'):.1f} | {100 * mean(noisy, 'gc'):.1f} | "
-        f"{mean(noisy, 'nes'):.1f} | {mean(noisy, 'nr'):.1f} | | F1 100, GC >= 90 |",
-        "",
-        "| task | seed | failure_rate | status | F1 | GC | NES | NR |",
-        "|---|---|---|---|---|---|---|---|",
     ]
-    for r in clean + noisy:
-        lines.append(
-            f"| {r['task']} | {r['seed']} | {r['failure_rate']} | {r['status']} | "
-            f"{100 * (r['f1'] or 0):.1f} | {100 * r['gc']:.0f} | {r['nes']} | {r['nr']} |"
-        )
+    for free, (clean, noisy) in groups.items():
+        mode = "reset-free" if free else "with resets"
+        lines += [
+            f"| tasks 1-3, no mishaps, {mode} | {len(clean)} | {100 * mean(clean, 'f1'):.1f} | "
+            f"{100 * mean(clean, 'gc'):.1f} | {mean(clean, 'nes'):.1f} | "
+            f"{mean(clean, 'nr'):.1f} | F1 100, GC 66.7, NES 9.3 | F1 100, GC 100, NES <= 9.3 |",
+            f"| tasks 1-3, failure_rate {args.failure_rate}, {args.seeds} seeds, {mode} | "
+            f"{len(noisy)} | {100 * mean(noisy, 'f1'):.1f} | {100 * mean(noisy, 'gc'):.1f} | "
+            f"{mean(noisy, 'nes'):.1f} | {mean(noisy, 'nr'):.1f} | | F1 100, GC >= 90 |",
+        ]
+    lines += [
+        "",
+        "| task | seed | failure_rate | reset-free | status | F1 | GC | NES | NR |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for clean, noisy in groups.values():
+        for r in clean + noisy:
+            lines.append(
+                f"| {r['task']} | {r['seed']} | {r['failure_rate']} | {r['reset_free']} | "
+                f"{r['status']} | {100 * (r['f1'] or 0):.1f} | {100 * r['gc']:.0f} | "
+                f"{r['nes']} | {r['nr']} |"
+            )
     out = ROOT / "bench" / "results" / "envs.md"
     out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines[:10]))

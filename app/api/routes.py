@@ -172,7 +172,9 @@ def _spec(body: JobRequest, settings: Settings) -> JobSpec:
             f"({settings.task_soft_time_limit_s:g} s, PSALMV_TASK_SOFT_TIME_LIMIT_S)",
             "less_than_equal",
         )
-    config = LoopConfig(seed=body.seed, **chosen, **body.ablations.model_dump())
+    config = LoopConfig(
+        seed=body.seed, **chosen, **body.ablations.model_dump(), **body.learning.model_dump()
+    )
     llm = LLMConfig(**body.llm.model_dump()) if body.llm else None
     if llm is not None:
         _check_llm_allowed(llm, settings)

@@ -30,6 +30,13 @@ class Ablations(_Strict):
     hard_evidence: bool = True
 
 
+class Learning(_Strict):
+    """How the loop goes on past the paper's defaults (both off: the paper's loop)."""
+
+    explore_after_goal: bool = False  # keep learning once the goal is reached
+    stepwise_check: bool = False  # stop a plan at the first unpredicted outcome
+
+
 class LLMRequest(_Strict):
     """Which model the llm and hybrid proposers ask. The API key stays on the workers, in
     the environment variable ``api_key_env`` names; it is never sent or stored."""
@@ -53,3 +60,4 @@ class JobRequest(_Strict):
     seed: int = Field(0, ge=0, lt=2**31)
     budget: Budget = Field(default_factory=Budget)
     ablations: Ablations = Field(default_factory=Ablations)
+    learning: Learning = Field(default_factory=Learning)

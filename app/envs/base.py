@@ -114,6 +114,9 @@ class Environment(ABC):
 
     name: str
     observability: Observability
+    # A reset-free environment (a real scene with nobody to restore it) is reset once, at
+    # the start; the loop then never resets it and plans from what it sees now.
+    reset_free: bool = False
 
     def __init__(self) -> None:
         self._steps_taken = 0

@@ -4,8 +4,9 @@ named by colour, rendered as a PNG of the stacks.
 Options: ``task`` 1, 2 or 3 (the paper's three robot tasks, reconstructed from its
 appendix) or ``random`` with ``blocks`` N; ``seed``; ``failure_rate`` p: with probability
 p a stack or put-down goes wrong as the paper's robot did (the block lands on the table, or
-on another clear block), seeded. Success measure: GC, the fraction of the goal's conditions
-that hold.
+on another clear block), seeded; ``reset_free``: the scene is set up once and never reset
+(the learner plans from what it sees and checks each step, the paper's appendix A).
+Success measure: GC, the fraction of the goal's conditions that hold.
 """
 
 from __future__ import annotations
@@ -107,7 +108,12 @@ class BlocksworldEnvironment(PddlEnvironment):
     name = "blocksworld"
 
     def __init__(
-        self, stacks: Stacks, goal: list[tuple[str, str]], failure_rate: float, seed: int
+        self,
+        stacks: Stacks,
+        goal: list[tuple[str, str]],
+        failure_rate: float,
+        seed: int,
+        reset_free: bool = False,
     ) -> None:
         blocks = [b for stack in stacks for b in stack]
         problem = f"""
@@ -122,6 +128,7 @@ class BlocksworldEnvironment(PddlEnvironment):
         self._failure_rate = failure_rate
         self._mishaps = random.Random(f"psalm-v/blocksworld/{seed}")
         self._blocks = blocks
+        self.reset_free = reset_free
 
     @property
     def task_text(self) -> str:
@@ -197,11 +204,17 @@ def draw(state: frozenset[Atom], blocks: list[str], size: int = 40) -> bytes:
 
 @register("blocksworld")
 def make_blocksworld(
-    *, task: str | int = 1, blocks: int = 4, seed: int = 0, failure_rate: float = 0.0
+    *,
+    task: str | int = 1,
+    blocks: int = 4,
+    seed: int = 0,
+    failure_rate: float = 0.0,
+    reset_free: bool | str = False,
 ) -> BlocksworldEnvironment:
     """Options: ``task`` (1, 2, 3 or "random"), ``blocks`` (3-10, for random), ``seed``,
-    ``failure_rate`` (0 <= p < 1)."""
+    ``failure_rate`` (0 <= p < 1), ``reset_free`` (true or false)."""
     key = str(task)
+    no_resets = _flag("reset_free", reset_free)
     if not isinstance(seed, int) or isinstance(seed, bool):
         raise EnvSpecError(f"option 'seed' must be an integer, got {seed!r}")
     if not isinstance(failure_rate, int | float) or not 0 <= failure_rate < 1:
@@ -214,4 +227,15 @@ def make_blocksworld(
         stacks, goal = TASKS[key]
     else:
         raise EnvSpecError(f"option 'task' must be 1, 2, 3 or 'random', got {task!r}")
-    return BlocksworldEnvironment([s[:] for s in stacks], goal, float(failure_rate), seed)
+    return BlocksworldEnvironment(
+        [s[:] for s in stacks], goal, float(failure_rate), seed, reset_free=no_resets
+    )
+
+
+def _flag(name: str, value: object) -> bool:
+    """A boolean option, also as the text a command line or query string gives."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.strip().lower() in ("true", "false", "1", "0"):
+        return value.strip().lower() in ("true", "1")
+    raise EnvSpecError(f"option {name!r} must be true or false, got {value!r}")

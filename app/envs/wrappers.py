@@ -12,6 +12,7 @@ class DelegatingEnvironment(Environment):
         self.inner = inner
         self.name = inner.name
         self.observability = inner.observability
+        self.reset_free = inner.reset_free
 
     def _reset(self, seed: int | None) -> Observation:
         return self.inner.reset(seed)

@@ -87,7 +87,7 @@ def advance(state: LoopState, world: World) -> tuple[LoopState, Record]:
     new_state = new_state.evolve(wall_s=state.wall_s + elapsed, records=(*state.records, record))
     over_time = new_state.wall_s > state.config.max_wall_s
     if new_state.status is Status.RUNNING and not new_state.finished and over_time:
-        new_state = _finish(new_state, Status.EXHAUSTED, "wall-time budget spent")
+        new_state = _end(new_state, Status.EXHAUSTED, "wall-time budget spent")
     return new_state, record
 
 
@@ -117,6 +117,14 @@ def replay_environment(state: LoopState, env: Environment) -> None:
 
 def _finish(state: LoopState, status: Status, message: str) -> LoopState:
     return state.evolve(phase=Phase.DONE, status=status, message=message, trajectory=None)
+
+
+def _end(state: LoopState, status: Status, message: str) -> LoopState:
+    """A run out of budget or of things to try; one that reached the goal on the way (and
+    explored on after it) has succeeded."""
+    if state.solution is not None:
+        return _finish(state, Status.SUCCEEDED, f"goal reached, then exploration ended: {message}")
+    return _finish(state, status, message)
 
 
 def _reset_seed(config: LoopConfig, resets: int) -> int:
@@ -201,9 +209,13 @@ def _init(state: LoopState, world: World) -> tuple[LoopState, Record]:
 def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
     iteration = state.iteration + 1
     if iteration > state.config.max_iterations:
-        return _finish(state, Status.EXHAUSTED, "iteration budget spent"), {}
+        return _end(state, Status.EXHAUSTED, "iteration budget spent"), {}
     state = state.evolve(iteration=iteration, validating=False, last_failure=None)
+    if world.env.reset_free:
+        state = _rebuilt_from_observation(state)
     assert state.belief is not None
+    # Once the goal was reached (exploring on after it), only learning is left to do.
+    plan_first = state.solution is None and model_key(state) != state.failed_model
     context = SamplingContext(
         skeleton=world.skeleton,
         problem=planning_problem(state),
@@ -214,7 +226,7 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
         prospection=state.config.prospection,
         planner_timeout_s=state.config.planner_timeout_s,
         horizon=state.config.horizon,
-        plan_first=model_key(state) != state.failed_model,
+        plan_first=plan_first,
     )
     trajectory = world.sampler.sample(context)
     if context.plan_first and trajectory.source == "explore":
@@ -223,10 +235,19 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
     if trajectory.actions:
         return state.evolve(phase=Phase.EXECUTE, trajectory=trajectory, stuck=0), record
     if state.stuck >= MAX_STUCK:
-        return _finish(
+        return _end(
             state, Status.FAILED, "nothing left to try: no plan, no informative action"
         ), record
+    if world.env.reset_free:  # no reset to fall back on: sample again from here
+        return state.evolve(stuck=state.stuck + 1), {**record, "reset": False}
     return _reset(state, world), {**record, "reset": True}
+
+
+def _rebuilt_from_observation(state: LoopState) -> LoopState:
+    """Reset-free: the problem file's init is what is believed true now, and the
+    observation now is the one the checker compares against (appendix A)."""
+    assert state.problem is not None
+    return state.evolve(problem=replace(state.problem, init=state.estimate), initial=state.current)
 
 
 def _reset(state: LoopState, world: World) -> LoopState:
@@ -257,6 +278,9 @@ def _execute(state: LoopState, world: World) -> tuple[LoopState, Record]:
     current, estimate = state.current, state.estimate
     transitions, since_reset = list(state.transitions), list(state.since_reset)
     nes, failure, done, executed = state.nes, None, False, 0
+    solution, goal_nes = state.solution, state.goal_nes
+    stepwise = state.config.stepwise_check or world.env.reset_free
+    surprise: list[str] = []
     for action in state.trajectory.actions:
         if nes >= state.config.max_steps:
             break
@@ -267,13 +291,20 @@ def _execute(state: LoopState, world: World) -> tuple[LoopState, Record]:
         transition = Transition(action, current, after)
         transitions.append(transition)
         since_reset.append(action)
+        if stepwise and transition.succeeded:
+            surprise = _surprise(likely, problem, estimate, transition)
         estimate = _next_estimate(state.config, likely, problem, estimate, transition, after)
         current = after
-        if result.done:
+        if result.done and solution is None:
             done = True
-            break
+            recent = transitions[len(transitions) - len(since_reset) :]
+            solution, goal_nes = tuple(t.action for t in recent if t.succeeded), nes
+            if not state.config.explore_after_goal:
+                break
         if not transition.succeeded:
             failure = transition
+            break
+        if surprise:  # the rest of the plan assumed what did not happen
             break
     new = state.evolve(
         phase=Phase.CHECK,
@@ -284,27 +315,34 @@ def _execute(state: LoopState, world: World) -> tuple[LoopState, Record]:
         nes=nes,
         last_failure=failure,
         trajectory=None,
+        solution=solution,
+        goal_nes=goal_nes,
     )
     record = {
         "executed": executed,
         "failed_at": executed - 1 if failure else None,
         "validating": state.validating,
         "done": done,
+        **({"unexpected": surprise, "unexpected_at": executed - 1} if surprise else {}),
     }
-    if done:
+    if done and not state.config.explore_after_goal:
         # One last belief update, so the domain returned holds what this run observed.
         return new.evolve(
             phase=Phase.UPDATE, status=Status.SUCCEEDED, message="goal reached"
         ), record
-    if (
-        nes >= state.config.max_steps
-        and failure is None
-        and executed < len(state.trajectory.actions)
-    ):
-        return _finish(new, Status.EXHAUSTED, "step budget spent"), record
     if nes >= state.config.max_steps:
-        return _finish(new, Status.EXHAUSTED, "step budget spent"), record
+        return _end(new, Status.EXHAUSTED, "step budget spent"), record
     return new, record
+
+
+def _surprise(
+    likely: Domain, problem: Problem, estimate: frozenset[Atom], transition: Transition
+) -> list[str]:
+    """The seen atoms whose value after a successful action differs from what the believed
+    domain predicts from the believed state (the step-wise check)."""
+    expected = _apply_effects(likely, problem, estimate, transition.action)
+    seen = transition.after
+    return sorted(str(a) for a in (expected ^ seen.true_atoms) - seen.hidden)[:10]
 
 
 def _next_estimate(
@@ -396,6 +434,8 @@ def model_key(state: LoopState) -> str:
 
 def _validate(state: LoopState, world: World) -> tuple[LoopState, Record]:
     assert state.belief is not None
+    if state.solution is not None:
+        return state.evolve(phase=Phase.SAMPLE), {"planner": "skipped: goal already reached"}
     key = model_key(state)
     if key == state.failed_model:
         return state.evolve(phase=Phase.SAMPLE), {"planner": "skipped: same task as last failure"}

@@ -47,6 +47,7 @@ class InductionResult:
             "recall": self.f1.recall if self.f1 else None,
             "nr": s.nr,
             "nes": s.nes,
+            "goal_nes": s.goal_nes,
             "iterations": s.iteration,
             "plan": [str(a) for a in self.plan],
             "domain_pddl": write_domain(self.domain),
@@ -98,8 +99,11 @@ def summarise(state: LoopState, world: World, env: Environment) -> InductionResu
 
 
 def successful_since_reset(state: LoopState) -> tuple[GroundAction, ...]:
-    """The executed actions since the last reset that changed the state: a plan from the
-    initial state (a failed action changed nothing, so leaving it out changes nothing)."""
+    """The plan that reached the goal, or else the executed actions since the last reset
+    that changed the state: a plan from the initial state (a failed action changed nothing,
+    so leaving it out changes nothing)."""
+    if state.solution is not None:
+        return state.solution
     return tuple(t.action for t in state.transitions_since_reset if t.succeeded)
 
 

@@ -49,6 +49,12 @@ class LoopConfig:
     error_prediction: bool = True
     problem_check: bool = True
     hard_evidence: bool = True
+    # Keep exploring once the goal is reached, until nothing informative is left or a
+    # budget ends it (the paper stops at the goal; a tiny goal leaves actions untried).
+    explore_after_goal: bool = False
+    # Stop a trajectory at the first action whose outcome differs from what the believed
+    # domain predicts (always on in a reset-free environment, the paper's appendix A).
+    stepwise_check: bool = False
 
     def checked(self) -> LoopConfig:
         """This config, if its budgets make sense; else a ValueError naming the option."""
@@ -66,7 +72,7 @@ class LoopConfig:
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> LoopConfig:
-        return cls(**data)
+        return cls(**data)  # fields added later take their defaults in older records
 
 
 @dataclass(frozen=True)
@@ -92,6 +98,8 @@ class LoopState:
     nes: int = 0
     nr: int = 0
     stuck: int = 0  # consecutive samples that found nothing to do
+    solution: tuple[GroundAction, ...] | None = None  # the actions that first reached the goal
+    goal_nes: int | None = None  # NES when the goal was first reached
     wall_s: float = 0.0
     records: tuple[dict[str, Any], ...] = field(default_factory=tuple)
 
@@ -133,6 +141,8 @@ class LoopState:
             "nes": self.nes,
             "nr": self.nr,
             "stuck": self.stuck,
+            "solution": [str(a) for a in self.solution] if self.solution is not None else None,
+            "goal_nes": self.goal_nes,
             "wall_s": self.wall_s,
             "records": list(self.records),
         }
@@ -179,6 +189,10 @@ class LoopState:
             nes=data["nes"],
             nr=data["nr"],
             stuck=data["stuck"],
+            solution=tuple(map(ground_action, data["solution"]))
+            if data.get("solution") is not None
+            else None,
+            goal_nes=data.get("goal_nes"),
             wall_s=data["wall_s"],
             records=tuple(data["records"]),
         )

@@ -96,11 +96,13 @@ def test_mishaps_are_silent_seeded_and_replayable() -> None:
 
 def test_random_tasks_and_bad_options() -> None:
     env = make_environment("blocksworld", {"task": "random", "blocks": 6, "seed": 4})
-    assert len(env.reset(0).objects) == 6
+    assert len(env.reset(0).objects) == 6 and not env.reset_free
+    assert make_environment("blocksworld", {"reset_free": "true"}).reset_free
     for options, words in (
         ({"task": 4}, "option 'task'"),
         ({"task": "random", "blocks": 2}, "option 'blocks'"),
         ({"failure_rate": 1.5}, "option 'failure_rate'"),
+        ({"reset_free": "sometimes"}, "option 'reset_free'"),
         ({"colour": "red"}, "colour"),
     ):
         with pytest.raises(EnvSpecError, match=words):

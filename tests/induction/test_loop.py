@@ -168,3 +168,51 @@ def test_problem_file_is_the_observed_one() -> None:
     assert result.problem.init == truth.init
     assert {o.name for o in result.problem.objects} == {o.name for o in truth.objects}
     assert parse_problem(result.summary()["problem_pddl"], env.skeleton()).goal == truth.goal
+
+
+def test_exploring_after_the_goal_keeps_the_plan_that_reached_it() -> None:
+    env = blocks_env()
+    config = LoopConfig(seed=0, explore_after_goal=True, max_steps=60)
+    result = induce(env, config)
+    summary = result.summary()
+    assert summary["status"] == "succeeded" and summary["goal_reached"]
+    assert "goal reached, then exploration ended" in summary["message"]
+    assert summary["goal_nes"] is not None and summary["nes"] > summary["goal_nes"]
+    # The reported plan is the one that first reached the goal, not what came after it.
+    stopped = induce(blocks_env(), LoopConfig(seed=0)).summary()
+    assert summary["goal_nes"] == stopped["nes"] and summary["plan"] == stopped["plan"]
+    assert summary["f1"] == 1.0
+    # ... and it survives a round trip through JSON, as the service stores it.
+    restored = LoopState.from_json(json.loads(json.dumps(result.state.to_json())), env.skeleton())
+    assert restored.solution == result.state.solution and restored.goal_nes == stopped["nes"]
+
+
+def test_a_reset_free_environment_is_reset_once_and_each_step_is_checked() -> None:
+    from app.envs import make_environment
+
+    env = make_environment("blocksworld", {"task": 1, "failure_rate": 0.2, "reset_free": True})
+    assert env.reset_free
+    states = _run_recording(env, LoopConfig(seed=0, hard_evidence=False, max_steps=200))
+    final = states[-1]
+    assert env.resets == 1 and final.nr == 0
+    surprises = [r for r in final.records if r.get("unexpected")]
+    assert surprises, "slips at 20% should surprise the step-wise check at least once"
+    # The check stops the trajectory at the action that surprised it.
+    assert all(r["unexpected_at"] == r["executed"] - 1 for r in surprises)
+    # Before each sampling the problem file's init is the believed current state.
+    for before, after in zip(states, states[1:], strict=False):
+        if before.phase is Phase.SAMPLE and after.iteration > before.iteration:
+            assert after.problem is not None and after.problem.init == before.estimate
+    assert final.status is Status.SUCCEEDED, final.message
+
+
+def test_the_stepwise_check_is_off_by_default_and_on_by_option() -> None:
+    from app.envs import make_environment
+
+    def surprised(config: LoopConfig) -> list[dict[str, Any]]:
+        env = make_environment("blocksworld", {"task": 1, "failure_rate": 0.2})
+        state = induce(env, config).state
+        return [r for r in state.records if r.get("phase") == "execute" and "unexpected" in r]
+
+    assert not surprised(LoopConfig(seed=0, hard_evidence=False, max_steps=150))
+    assert surprised(LoopConfig(seed=0, hard_evidence=False, max_steps=150, stepwise_check=True))

@@ -187,3 +187,22 @@ def test_a_relation_seen_asymmetric_is_not_mirrored() -> None:
     after = frozenset({Atom("road", ("a", "b")), Atom("at", ("b",))})
     step_ = Transition(GroundAction("go", ("a", "b")), Snapshot(state), Snapshot(after))
     assert ("road", "road") not in mirrored_predicates(MAP, [step_])
+
+
+def test_an_effect_with_a_few_unexplained_exceptions_is_kept_as_noise() -> None:
+    # Four successes add (s ?x); a fifth, otherwise alike, did not (a robot's slip): no
+    # condition separates it, so the effect stays, unconditional, and the note says so.
+    transitions = [step(t, atoms(f"q {t}"), atoms(f"q {t}", f"s {t}")) for t in ("t1", "t2", "t3")]
+    transitions += [step("t1", atoms("q t1", "p t1"), atoms("q t1", "p t1", "s t1"))]
+    transitions += [step("t2", atoms("q t2"), atoms("q t2", "r t2"))]
+    action, hypothesis = learned(transitions, Capabilities())
+    assert Add(Atom("s", ("?x",))) in action.effect.parts  # type: ignore[union-attr]
+    assert any("kept though 1 of 5" in note for note in hypothesis.notes)
+
+
+def test_an_effect_that_fails_often_is_not_kept() -> None:
+    transitions = [step(t, atoms(f"q {t}"), atoms(f"q {t}", f"s {t}")) for t in ("t1", "t2", "t3")]
+    transitions += [step(t, atoms(f"q {t}"), atoms(f"q {t}", f"r {t}")) for t in ("t1", "t2")]
+    action, hypothesis = learned(transitions, Capabilities())
+    assert Add(Atom("s", ("?x",))) not in action.effect.parts  # type: ignore[union-attr]
+    assert any("only sometimes" in note for note in hypothesis.notes)

@@ -108,6 +108,11 @@ def _error(response: object) -> dict[str, object]:
         ({"budget": {"max_steps": 0}}, ["body", "budget", "max_steps"], "greater than"),
         ({"budget": {"max_steps": 10**6}}, ["body", "budget", "max_steps"], "at most 5000"),
         ({"seed": -1}, ["body", "seed"], "greater than"),
+        (
+            {"learning": {"explore_after_goal": "maybe"}},
+            ["body", "learning", "explore_after_goal"],
+            "valid boolean",
+        ),
         ({"colour": "red"}, ["body", "colour"], "extra"),
         (
             {"env": {"name": "pddl", "options": {"domain_path": "/etc/passwd", "problem": "x"}}},
@@ -156,6 +161,18 @@ def test_bodies_over_the_limit_and_malformed_json_are_refused(api: TestClient) -
     )
     assert broken.status_code == 422 and broken.json()["detail"][0]["type"] == "json_invalid"
     assert job_count(api) == before
+
+
+def test_learning_options_reach_the_loop_config() -> None:
+    from app.api.routes import _spec
+    from app.api.schemas import JobRequest
+
+    body = JobRequest.model_validate(
+        job_body(learning={"explore_after_goal": True, "stepwise_check": True})
+    )
+    config = _spec(body, Settings()).config
+    assert config.explore_after_goal and config.stepwise_check
+    assert not _spec(JobRequest.model_validate(job_body()), Settings()).config.stepwise_check
 
 
 def test_unknown_ids_are_404(api: TestClient) -> None:

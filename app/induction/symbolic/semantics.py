@@ -421,17 +421,26 @@ def _effects_for(
         if not positive:
             continue
         effect: Effect = make(atom)
+        kind = make.__name__.lower()
         if negative or qvars:
-            if not caps.conditional:
-                notes.append(f"{make.__name__.lower()} {atom} only sometimes: needs a when")
-                continue
-            condition = _condition(domain, terms, positive, negative, caps)
+            condition = (
+                _condition(domain, terms, positive, negative, caps) if caps.conditional else None
+            )
             if condition == [] and qvars:
                 # Nothing seen the effect spare any object: "every object" would claim more
                 # than was seen, so condition it on what held for each object it reached.
                 condition = _shared_facts(domain, terms, positive, qvars[0].name)
+            if condition is None and not qvars and _mostly(positive, negative):
+                # No condition explains the few exceptions: an outcome gone wrong (a robot's
+                # slip) in a noisy world, not the action's doing. Kept, and said.
+                notes.append(
+                    f"{kind} {atom}: kept though {len(negative)} of "
+                    f"{len(positive) + len(negative)} successes went otherwise"
+                )
+                condition = []
             if condition is None:
-                notes.append(f"{make.__name__.lower()} {atom}: no condition separates the cases")
+                why = "no condition separates the cases" if caps.conditional else "needs a when"
+                notes.append(f"{kind} {atom} only sometimes: {why}")
                 continue
             if condition:
                 effect = When(_conjunction(condition), effect)
@@ -439,6 +448,16 @@ def _effects_for(
             effect = ForallEffect(qvars, effect)
         out.append(effect)
     return out
+
+
+NOISE_SHARE = 0.25  # at most this share of an effect's cases may go the other way
+NOISE_MIN_CASES = 3  # and only once it was seen this often
+
+
+def _mostly(positive: Sequence[object], negative: Sequence[object]) -> bool:
+    """Whether an effect held in all but a few of its cases."""
+    total = len(positive) + len(negative)
+    return len(positive) >= NOISE_MIN_CASES and len(negative) <= NOISE_SHARE * total
 
 
 def _condition(
