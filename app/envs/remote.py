@@ -3,7 +3,8 @@ and the server side, ``psalmv env-serve``, for any registered environment.
 
 The protocol (JSON over HTTP; the schema is in docs/remote.md):
 
-    GET  /describe   -> {"name", "observability", "skeleton": PDDL, "task_text",
+    GET  /describe   -> {"name", "observability", "reset_free": bool, "skeleton": PDDL,
+                         "task_text",
                          "oracle_goal": PDDL formula | null,
                          "ground_truth": {"domain", "problem"} | null  (evaluation only)}
     POST /reset      {"seed": int | null}      -> {"observation": Observation}
@@ -88,6 +89,7 @@ def describe_json(env: Environment) -> dict[str, Any]:
     return {
         "name": env.name,
         "observability": str(env.observability),
+        "reset_free": env.reset_free,
         "skeleton": write_domain(env.skeleton()),
         "task_text": env.task_text,
         "oracle_goal": goal,
@@ -109,6 +111,7 @@ class RemoteEnvironment(Environment):
         description = self._call("GET", "/describe")
         self.name = f"remote:{description.get('name', '?')}"
         self.observability = Observability(description.get("observability", "full"))
+        self.reset_free = bool(description.get("reset_free", False))
         self._skeleton = parse_domain(description["skeleton"])
         self._task_text = str(description.get("task_text", ""))
         goal = description.get("oracle_goal")

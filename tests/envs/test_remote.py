@@ -74,6 +74,7 @@ def test_a_run_through_the_remote_pair_equals_the_local_run(
     local = make_environment("blocksworld", {"task": 1})
     assert remote.task_text == local.task_text
     assert remote.skeleton() == local.skeleton()
+    assert remote.reset_free is False
     got = induce(remote, LoopConfig(seed=0)).summary()
     want = induce(local, LoopConfig(seed=0)).summary()
     for key in ("status", "f1", "nes", "nr", "iterations", "plan", "domain_pddl"):
@@ -101,6 +102,14 @@ def test_a_remote_that_goes_away_fails_the_run_and_keeps_what_was_recorded(
     assert "remote environment" in state.message and "unreachable" in state.message
     before = [s for s in seen if s.status is Status.RUNNING][-1]
     assert state.transitions == before.transitions and state.nes == before.nes >= 5
+
+
+def test_a_reset_free_environment_says_so_in_its_description() -> None:
+    from app.envs.remote import describe_json
+
+    env = make_environment("blocksworld", {"reset_free": True})
+    assert describe_json(env)["reset_free"] is True
+    assert describe_json(make_environment("blocksworld", {}))["reset_free"] is False
 
 
 def test_a_remote_nobody_serves_is_a_clear_error() -> None:
