@@ -76,3 +76,14 @@ def ground_action(text: str) -> GroundAction:
 
 def _atoms(texts: list[str]) -> frozenset[Atom]:
     return frozenset(map(atom_from_text, texts))
+
+
+def may_be_silent_success(transition: Transition) -> bool:
+    """Whether an action that changed nothing visible may still have succeeded: an object
+    repeated among its arguments (an add and a delete of the same atom cancel, as moving
+    from a room to itself) or atoms hidden before or after (the change may be among them)."""
+    if transition.succeeded:
+        return False
+    args = transition.action.args
+    partial = bool(transition.before.hidden or transition.after.hidden)
+    return partial or len(set(args)) < len(args)

@@ -7,7 +7,7 @@ import random
 from app.belief import Belief
 from app.induction.evidence import Snapshot, Transition
 from app.induction.modules import SamplingContext
-from app.induction.symbolic.sampler import explore
+from app.induction.symbolic.sampler import _Failures, _Schema, _state_keys, explore
 from app.induction.symbolic.semantics import propose_semantics
 from app.pddl.model import Atom, GroundAction, Problem, TypedName
 from app.pddl.parser import parse_domain
@@ -77,3 +77,53 @@ def test_a_grounding_no_better_than_a_failure_in_the_same_state_is_not_tried() -
         # Whatever it tries next makes true some literal that was false at the failure.
         assert action != GroundAction("drive", ("t1", "p1", "p2"))
         history.append(failed(*action.args))
+
+
+ROOMS = parse_domain(
+    """
+    (define (domain rooms)
+      (:requirements :strips)
+      (:predicates (room ?x) (ball ?x) (at-robby ?x))
+      (:action move :parameters (?from ?to)))
+    """
+)
+ROOM_INIT = frozenset(
+    {Atom("room", ("a",)), Atom("room", ("b",)), Atom("ball", ("c",)), Atom("at-robby", ("a",))}
+)
+
+
+def schema_after(history: list[Transition]) -> _Schema:
+    action = ROOMS.action("move")
+    return _Schema(ROOMS, action, None, [t for t in history if not t.succeeded], frozenset())
+
+
+def test_a_no_op_over_a_repeated_object_does_not_rule_out_the_groundings_like_it() -> None:
+    # Moving from a room to itself adds and deletes the same atom: nothing shows, yet it
+    # succeeded. Read as a failure for sure, it would rule out (move a b), which differs
+    # from it only in literals that were false then and are false now.
+    same = Transition(GroundAction("move", ("a", "a")), Snapshot(ROOM_INIT), Snapshot(ROOM_INIT))
+    other = Transition(GroundAction("move", ("c", "c")), Snapshot(ROOM_INIT), Snapshot(ROOM_INIT))
+    keys = _state_keys(ROOM_INIT)
+    move_ab = GroundAction("move", ("a", "b"))
+    assert schema_after([same]).score(move_ab, keys) is not None
+    # The same failure over distinct objects is sure: it rules out what it covers.
+    distinct = Transition(
+        GroundAction("move", ("a", "c")), Snapshot(ROOM_INIT), Snapshot(ROOM_INIT)
+    )
+    assert schema_after([distinct]).score(GroundAction("move", ("a", "c")), keys) is None
+    assert schema_after([other]).score(move_ab, keys) is not None
+
+
+def test_under_a_partial_view_a_failure_counts_where_the_state_looked_the_same() -> None:
+    hidden = frozenset({Atom("ball", ("c",))})
+    seen = Snapshot(ROOM_INIT - hidden, hidden)
+    move_ab = GroundAction("move", ("a", "b"))
+    once = _Failures([Transition(move_ab, seen, seen)])
+    # The state now shows (ball c), which was hidden then: it looked the same.
+    assert once.here(ROOM_INIT, move_ab) == 1
+    assert once.here(ROOM_INIT - {Atom("room", ("b",))}, move_ab) == 0
+    # Seen partially, it may have succeeded unseen: one retry, then no more.
+    assert not once.ruled_out(ROOM_INIT, move_ab)
+    assert _Failures([Transition(move_ab, seen, seen)] * 2).ruled_out(ROOM_INIT, move_ab)
+    full = Snapshot(ROOM_INIT)
+    assert _Failures([Transition(move_ab, full, full)]).ruled_out(ROOM_INIT, move_ab)

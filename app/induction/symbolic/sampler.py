@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 from operator import itemgetter
 
 from app.belief import to_domain
-from app.induction.evidence import Transition
+from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import Literal, candidate_literals, false_before
 from app.induction.modules import SamplingContext, Trajectory
 from app.induction.symbolic.semantics import ActionHypothesis
@@ -84,7 +84,7 @@ def plan_with_belief(context: SamplingContext, rng: random.Random) -> Trajectory
 def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     hypotheses = context.proposal.hypotheses if context.proposal else {}
     likely = to_domain(context.skeleton, context.belief.most_likely())
-    failed_here = _failed_pairs(context.transitions)
+    failed_here = _Failures(context.transitions)
     groundings = _groundings(_well_typed(context.skeleton, context.problem), rng)
     state = frozenset(context.problem.init)
     chosen: list[GroundAction] = []
@@ -143,8 +143,37 @@ def _by_name(all_ground: list[GroundAction]) -> dict[str, list[GroundAction]]:
     return cached[1]
 
 
-def _failed_pairs(transitions: Sequence[Transition]) -> set[tuple[frozenset[Atom], GroundAction]]:
-    return {(t.before.true_atoms, t.action) for t in transitions if not t.succeeded}
+class _Failures:
+    """Where each ground action failed, to tell whether it failed in a state like this one:
+    one that agrees with what was seen then (under a partial view the same state looks
+    different each time)."""
+
+    def __init__(self, transitions: Sequence[Transition]) -> None:
+        self._by_action: dict[GroundAction, list[Transition]] = {}
+        for t in transitions:
+            if not t.succeeded:
+                self._by_action.setdefault(t.action, []).append(t)
+        self._names = {g.name for g in self._by_action}
+
+    def here(self, state: frozenset[Atom], action: GroundAction) -> int:
+        """How often ``action`` failed in a state that looked like ``state``."""
+        return sum(
+            (state ^ t.before.true_atoms) <= t.before.hidden
+            for t in self._by_action.get(action, ())
+        )
+
+    def ruled_out(self, state: frozenset[Atom], action: GroundAction) -> bool:
+        """Not worth trying here: it failed here, and once more if it may have succeeded
+        with nothing to show."""
+        count = self.here(state, action)
+        doubtful = any(may_be_silent_success(t) for t in self._by_action.get(action, ()))
+        return count >= (2 if doubtful else 1)
+
+    def of_schema_here(self, state: frozenset[Atom], name: str) -> int:
+        """How many groundings of ``name`` failed in a state that looked like ``state``."""
+        if name not in self._names:
+            return 0
+        return sum(1 for g in self._by_action if g.name == name and self.here(state, g))
 
 
 def _best_action(
@@ -152,7 +181,7 @@ def _best_action(
     hypotheses: dict[str, ActionHypothesis],
     groundings: dict[str, list[GroundAction]],
     state: frozenset[Atom],
-    failed_here: set[tuple[frozenset[Atom], GroundAction]],
+    failed_here: _Failures,
     chosen: list[GroundAction],
     rng: random.Random,
 ) -> tuple[GroundAction, bool] | None:
@@ -167,9 +196,9 @@ def _best_action(
         candidates += [g for g in schema.beam(action, table, keys) if g not in candidates]
         # An action that already failed twice here is likely blocked by something this
         # state lacks: first change the state with what is known.
-        blocked = sum(1 for st, g in failed_here if st == state and g.name == action.name) >= 2
+        blocked = failed_here.of_schema_here(state, action.name) >= 2
         for g in candidates:
-            if (state, g) in failed_here or g in chosen:
+            if g in chosen or failed_here.ruled_out(state, g):
                 continue
             scored = schema.score(g, keys)
             if scored is None:
@@ -203,7 +232,17 @@ class _Schema:
         # Positive literals only: an action that changed nothing may have succeeded with no
         # effect to show (a lift stopping where nobody waits), and "it needed (not p)" read
         # from such a no-op would prune the very groundings that work.
-        clauses = _minimal(_failure_clauses(action, candidates, own))
+        # A failure that may have been a success with nothing to show (effects over a
+        # repeated object cancel; the change was hidden) only makes its clause likely.
+        doubtful = [f for f in own if may_be_silent_success(f)]
+        certain = [f for f in own if not may_be_silent_success(f)]
+        hard = _minimal(_failure_clauses(action, candidates, certain))
+        soft = [
+            c
+            for c in _minimal(_failure_clauses(action, candidates, doubtful))
+            if not any(set(h) <= set(c) for h in hard)
+        ]
+        clauses = hard + soft
         self.clauses = [_compile(action, clause) for clause in clauses]
         self.known = hypothesis is not None and hypothesis.known
         literals = list(hypothesis.kept) if hypothesis is not None and self.known else candidates
@@ -219,11 +258,13 @@ class _Schema:
         self.absent = [math.log1p(-p) for p in prior]
         position = {lit: i for i, lit in enumerate(literals)}
         self.clause_index = (
-            [] if self.known else [[position[lit] for lit in clause] for clause in clauses]
+            []
+            if self.known
+            else [([position[lit] for lit in c], i >= len(hard)) for i, c in enumerate(clauses)]
         )
         posterior = list(prior)
-        for members in self.clause_index:
-            satisfied = -math.expm1(sum(self.absent[i] for i in members))
+        for members, is_soft in self.clause_index:
+            satisfied = _clause_chance(sum(self.absent[i] for i in members), is_soft)
             for i in members:
                 posterior[i] = max(posterior[i], min(MAX_POSTERIOR, prior[i] / satisfied))
         # Beam search ranks partial groundings by the posterior cost of their false literals.
@@ -276,11 +317,11 @@ class _Schema:
             # log P(success) up to a constant, literals independent a priori: no false
             # literal is a precondition, and each failure's clause keeps one true literal.
             logp = sum(a for a, v in zip(self.absent, values, strict=True) if not v)
-            for members in self.clause_index:
+            for members, is_soft in self.clause_index:
                 alive = sum(self.absent[i] for i in members if values[i])
-                if alive == 0.0:
+                if alive == 0.0 and not is_soft:
                     return None  # every literal false at an earlier failure is still false
-                logp += math.log(-math.expm1(alive))
+                logp += math.log(_clause_chance(alive, is_soft))
             # Actions tend to chain on the objects the last action just changed.
             focus = RECENT_BONUS * len(self.recent.intersection(args))
             return (TIER_UNKNOWN, logp + focus - repeated), False
@@ -301,6 +342,17 @@ PRECONDITIONS_PER_PARAMETER = 1.5  # the expected size of a precondition, per pa
 MAX_PRIOR, MAX_POSTERIOR = 0.3, 0.95
 NAMED_PRIOR = 0.7  # a unary atom named like its parameter, as (truck ?truck)
 RECENT_BONUS = 0.5
+
+
+SILENT_SUCCESS = 0.2  # the chance a doubtful failure was a success that showed nothing
+
+
+def _clause_chance(alive: float, soft: bool) -> float:
+    """The chance a failure's cause is among the clause literals that hold now (``alive``:
+    the sum of their log-chances of not being preconditions); a doubtful failure may have
+    had no cause at all."""
+    chance = -math.expm1(alive)
+    return SILENT_SUCCESS + (1 - SILENT_SUCCESS) * chance if soft else chance
 
 
 def _prior(literal: Literal, n_literals: int, n_parameters: int) -> float:
