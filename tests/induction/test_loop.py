@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 from dataclasses import replace
 from typing import Any
@@ -200,7 +201,7 @@ def test_a_reset_free_environment_is_reset_once_and_each_step_is_checked() -> No
     # The check stops the trajectory at the action that surprised it.
     assert all(r["unexpected_at"] == r["executed"] - 1 for r in surprises)
     # Before each sampling the problem file's init is the believed current state.
-    for before, after in zip(states, states[1:], strict=False):
+    for before, after in itertools.pairwise(states):
         if before.phase is Phase.SAMPLE and after.iteration > before.iteration:
             assert after.problem is not None and after.problem.init == before.estimate
     assert final.status is Status.SUCCEEDED, final.message

@@ -11,6 +11,7 @@ from app.pddl.model import (
     Atom,
     Delete,
     ForallEffect,
+    GroundAction,
     Not,
     Or,
     TypedName,
@@ -206,3 +207,16 @@ def test_an_effect_that_fails_often_is_not_kept() -> None:
     action, hypothesis = learned(transitions, Capabilities())
     assert Add(Atom("s", ("?x",))) not in action.effect.parts  # type: ignore[union-attr]
     assert any("only sometimes" in note for note in hypothesis.notes)
+
+
+def test_a_literal_hidden_before_every_success_is_not_proposed() -> None:
+    # Under a partial view (r ?x) was never seen at a success: nothing says it held.
+    hidden = atoms("r t1")
+    seen = Transition(
+        GroundAction("a", ("t1",)),
+        Snapshot(atoms("q t1"), hidden),
+        Snapshot(atoms("q t1", "s t1"), hidden),
+    )
+    action, hypothesis = learned([seen], Capabilities())
+    assert action.precondition == And((Atom("q", ("?x",)),))
+    assert all(lit.atom.predicate != "r" for lit in hypothesis.kept + hypothesis.ruled_out)

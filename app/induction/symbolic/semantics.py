@@ -206,15 +206,21 @@ def learn_action(
 def _split_by_successes(
     action: Action, candidates: list[Literal], successes: list[Transition]
 ) -> tuple[list[Literal], list[Literal]]:
+    """The literals never seen false before a success (kept) and those seen false (ruled
+    out). A literal hidden before every success is neither: nothing was seen of it, so it
+    is not proposed (under a partial view, proposing every unseen literal would make most
+    of a precondition out of what was not looked at); a later sight decides it."""
     kept: list[Literal] = []
     ruled_out: list[Literal] = []
     for lit in candidates:
-        seen_false = any(
+        values = [
             literal_value(lit, binding(action, t.action), t.before.true_atoms, t.before.hidden)
-            is False
             for t in successes
-        )
-        (ruled_out if seen_false else kept).append(lit)
+        ]
+        if False in values:
+            ruled_out.append(lit)
+        elif True in values:
+            kept.append(lit)
     return kept, ruled_out
 
 
