@@ -1,6 +1,6 @@
 """Environments to act in: one protocol (:mod:`app.envs.base`), named by a registry.
 
-Importing this package registers the built-in environments (``pddl``, ``blocksworld``).
+Importing this package registers the built-in environments (``pddl``, ``blocksworld``, ``rtfm``).
 """
 
 from app.envs.base import (
@@ -17,6 +17,7 @@ from app.envs.blocksworld import BlocksworldEnvironment  # registers "blocksworl
 from app.envs.pddl_env import PddlEnvironment  # registers "pddl"
 from app.envs.registry import available_environments, make_environment, register
 from app.envs.remote import RemoteEnvironment  # registers "remote"
+from app.envs.rtfm import RtfmEnvironment  # registers "rtfm"
 from app.envs.task_text import goal_to_text
 
 __all__ = [
@@ -29,6 +30,7 @@ __all__ = [
     "OracleGoal",
     "PddlEnvironment",
     "RemoteEnvironment",
+    "RtfmEnvironment",
     "StepResult",
     "UnknownEnvironmentError",
     "available_environments",
