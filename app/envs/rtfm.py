@@ -47,7 +47,7 @@ from app.envs.base import (
 )
 from app.envs.png import RGB, Canvas
 from app.envs.registry import register
-from app.pddl.model import Atom, Domain, GroundAction, Problem, TypedName
+from app.pddl.model import Atom, Domain, GroundAction, TypedName
 from app.pddl.parser import parse_domain, parse_problem
 
 __all__ = ["ELEMENTS", "MOVES", "WIN_WITHIN", "RtfmEnvironment", "make_rtfm"]
