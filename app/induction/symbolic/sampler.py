@@ -89,8 +89,15 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     state = frozenset(context.problem.init)
     chosen: list[GroundAction] = []
     simulator = Simulator(likely, context.problem)
+    # States already seen: an action believed to lead somewhere new is worth more (a walk
+    # that covers ground meets the situations an effect depends on sooner than a random one).
+    seen = {s.true_atoms for t in context.transitions for s in (t.before, t.after)}
+
+    def novel(action: GroundAction) -> bool:
+        return simulator.is_applicable(state, action) and simulator.apply(state, action) not in seen
+
     for _ in range(context.horizon):
-        best = _best_action(context, hypotheses, groundings, state, failed_here, chosen, rng)
+        best = _best_action(context, hypotheses, groundings, state, failed_here, chosen, rng, novel)
         if best is None:
             break
         action, predictable = best
@@ -98,6 +105,7 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
         if not predictable or not simulator.is_applicable(state, action):
             break
         state = simulator.apply(state, action)
+        seen.add(state)
     note = "no informative action" if not chosen else ""
     return Trajectory(tuple(chosen), "explore", note)
 
@@ -155,6 +163,7 @@ def _best_action(
     failed_here: set[tuple[frozenset[Atom], GroundAction]],
     chosen: list[GroundAction],
     rng: random.Random,
+    novel: Callable[[GroundAction], bool] = lambda _: False,
 ) -> tuple[GroundAction, bool] | None:
     best: tuple[tuple[int, float], float, GroundAction, bool] | None = None
     failures = [t for t in context.transitions if not t.succeeded]
@@ -177,6 +186,8 @@ def _best_action(
             score, predictable = scored
             if blocked and score[0] != TIER_KNOWN:
                 score = (TIER_BLOCKED, score[1])
+            elif score[0] == TIER_KNOWN and predictable and novel(g):
+                score = (TIER_KNOWN, score[1] + NOVELTY_BONUS)
             key = (score, rng.random(), g, predictable)
             if best is None or key[:2] > best[:2]:
                 best = key
@@ -215,7 +226,7 @@ class _Schema:
         # The prior of an action never seen to succeed (see ``score``): each candidate
         # literal is a precondition with a small chance, more when the predicate is named
         # like its parameter; every failure says one of the literals false then was one.
-        prior = [_prior(lit, len(literals), len(action.parameters)) for lit in literals]
+        prior = [_prior(lit, len(literals), len(action.parameters), action) for lit in literals]
         self.absent = [math.log1p(-p) for p in prior]
         position = {lit: i for i, lit in enumerate(literals)}
         self.clause_index = (
@@ -301,11 +312,14 @@ PRECONDITIONS_PER_PARAMETER = 1.5  # the expected size of a precondition, per pa
 MAX_PRIOR, MAX_POSTERIOR = 0.3, 0.95
 NAMED_PRIOR = 0.7  # a unary atom named like its parameter, as (truck ?truck)
 RECENT_BONUS = 0.5
+NOVELTY_BONUS = 1.0  # a known action believed to reach a state never seen (over 2/(1+n))
 
 
-def _prior(literal: Literal, n_literals: int, n_parameters: int) -> float:
+def _prior(
+    literal: Literal, n_literals: int, n_parameters: int, action: Action | None = None
+) -> float:
     """The prior chance that a candidate literal is a precondition of an unknown action."""
-    if _name_prior(literal):
+    if _name_prior(literal) or (action is not None and _action_named(literal, action)):
         return NAMED_PRIOR
     expected = PRECONDITIONS_PER_PARAMETER * max(n_parameters, 1)
     return min(MAX_PRIOR, expected / max(n_literals, 1))
@@ -328,6 +342,21 @@ def _name_prior(literal: Literal) -> float:
     if len(param) < 3 or len(predicate) < 3:
         return 0.0
     return NAME_BONUS if predicate.startswith(param) or param.startswith(predicate) else 0.0
+
+
+def _action_named(literal: Literal, action: Action) -> bool:
+    """A relation named like the action over all its parameters in order, as ``(up ?from
+    ?to)`` for ``up(?from ?to)``: the skeleton names the relation the action needs, as an
+    LLM would read it."""
+    params = tuple(p.name for p in action.parameters)
+    return (
+        literal.positive
+        and not literal.equality
+        and len(params) >= 2
+        and literal.atom.args == params
+        and len(_stem(action.name)) >= 2
+        and _stem(literal.atom.predicate) == _stem(action.name)
+    )
 
 
 def _recently_changed(transitions: Sequence[Transition]) -> frozenset[str]:

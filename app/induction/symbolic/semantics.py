@@ -86,7 +86,7 @@ class ActionHypothesis:
     effect: tuple[Effect, ...] = ()
     kept: tuple[Literal, ...] = ()  # precondition literals still consistent
     ruled_out: tuple[Literal, ...] = ()  # seen false before a success
-    confirmed: tuple[Literal, ...] = ()  # the only kept literal false at some failure
+    confirmed: tuple[Literal, ...] = ()  # the only kept literal (and mirror) false at a failure
     unexplained_failures: int = 0
     notes: tuple[str, ...] = ()
 
@@ -176,8 +176,9 @@ def learn_action(
     unexplained = 0
     for failure in failures:
         false_kept = false_before(action, kept, failure)
-        if len(false_kept) == 1 and false_kept[0] not in confirmed:
-            confirmed.append(false_kept[0])
+        # A literal and its mirror image are false together: one fact, so confirmed as one.
+        if len([lit for lit in false_kept if lit not in mirrored]) == 1:
+            confirmed += [lit for lit in false_kept if lit not in confirmed]
         if false_kept:
             continue
         clause = _disjunction(action, ruled_out, successes, failure) if caps.disjunctive else None

@@ -1,0 +1,85 @@
+"""The learner on grid moves: a relation named like its action, mirror images confirmed as
+one fact, and exploration that prefers states never seen (what the rtfm room needs)."""
+
+from __future__ import annotations
+
+import itertools
+import random
+
+from app.belief import Belief
+from app.induction.evidence import Snapshot, Transition
+from app.induction.lifting import Literal
+from app.induction.modules import SamplingContext
+from app.induction.symbolic.sampler import NAMED_PRIOR, _prior, explore
+from app.induction.symbolic.semantics import propose_semantics
+from app.pddl.model import Atom, GroundAction, Problem, TypedName
+from app.pddl.parser import parse_domain
+
+DOMAIN = parse_domain(
+    """
+    (define (domain line)
+      (:requirements :strips :typing)
+      (:types cell)
+      (:predicates (at ?c - cell) (east ?a ?b - cell) (west ?a ?b - cell))
+      (:action east :parameters (?from ?to - cell))
+      (:action west :parameters (?from ?to - cell)))
+    """
+)
+CELLS = ("c1", "c2", "c3", "c4")
+ROAD = frozenset(
+    {Atom("east", (a, b)) for a, b in itertools.pairwise(CELLS)}
+    | {Atom("west", (b, a)) for a, b in itertools.pairwise(CELLS)}
+)
+
+
+def at(cell: str) -> Snapshot:
+    return Snapshot(ROAD | {Atom("at", (cell,))})
+
+
+def move(name: str, a: str, b: str, *, ok: bool = True) -> Transition:
+    return Transition(GroundAction(name, (a, b)), at(a), at(b) if ok else at(a))
+
+
+def test_a_relation_named_like_the_action_is_a_likely_precondition() -> None:
+    east = DOMAIN.action("east")
+    named = Literal(Atom("east", ("?from", "?to")))
+    assert _prior(named, 12, 2, east) == NAMED_PRIOR
+    for other in (Atom("east", ("?to", "?from")), Atom("west", ("?to", "?from"))):
+        assert _prior(Literal(other), 12, 2, east) < NAMED_PRIOR
+
+
+def test_a_literal_and_its_mirror_image_are_confirmed_together() -> None:
+    # (east ?from ?to) and (west ?to ?from) say the same: a failure where both are false
+    # (and nothing else) confirms the fact, so exploration stops testing it.
+    transitions = [move("east", "c1", "c2"), move("east", "c2", "c4", ok=False)]
+    proposal = propose_semantics(DOMAIN, transitions, {"cell": CELLS})
+    confirmed = {str(lit) for lit in proposal.hypotheses["east"].confirmed}
+    assert confirmed == {"(east ?from ?to)", "(west ?to ?from)"}
+    precondition = {str(f) for f in proposal.actions["east"].precondition.parts}  # type: ignore[attr-defined]
+    assert precondition == {"(at ?from)", "(east ?from ?to)"}
+
+
+def test_exploration_walks_to_a_state_never_seen() -> None:
+    # Back and forth between c1 and c2: from c2, c3 is new and c1 is not.
+    seen = [move("east", "c1", "c2"), move("west", "c2", "c1"), move("east", "c1", "c2")]
+    # Failures at c2 that confirm every precondition, so no test outranks a known move.
+    for name, a, b in (("east", "c3", "c4"), ("east", "c2", "c1"), ("west", "c3", "c2")):
+        seen.append(Transition(GroundAction(name, (a, b)), at("c2"), at("c2")))
+    seen.append(Transition(GroundAction("west", ("c2", "c3")), at("c2"), at("c2")))
+    objects = tuple(TypedName(c, ("cell",)) for c in CELLS)
+    problem = Problem("p", "line", objects, at("c2").true_atoms, Atom("at", ("c4",)))
+    proposal = propose_semantics(DOMAIN, seen, {"cell": CELLS})
+    belief = Belief.empty(DOMAIN).update(proposal.actions)
+    for seed in range(8):
+        context = SamplingContext(
+            skeleton=DOMAIN,
+            problem=problem,
+            belief=belief,
+            transitions=seen,
+            proposal=proposal,
+            seed=seed,
+            prospection=True,
+            planner_timeout_s=5.0,
+        )
+        first = explore(context, random.Random(seed)).actions[0]
+        assert first == GroundAction("east", ("c2", "c3")), seed
