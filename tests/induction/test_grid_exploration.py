@@ -1,19 +1,28 @@
 """The learner on grid moves: a relation named like its action, mirror images confirmed as
-one fact, and exploration that prefers states never seen (what the rtfm room needs)."""
+one fact, alike actions lending preconditions, and exploration that goes for states never
+seen (what the rtfm room needs)."""
 
 from __future__ import annotations
 
 import itertools
 import random
+from dataclasses import replace
 
 from app.belief import Belief
 from app.induction.evidence import Snapshot, Transition
 from app.induction.lifting import Literal
 from app.induction.modules import SamplingContext
-from app.induction.symbolic.sampler import NAMED_PRIOR, _prior, explore
+from app.induction.symbolic.sampler import (
+    NAMED_PRIOR,
+    _path_to_novelty,
+    _prior,
+    _sibling_literals,
+    explore,
+)
 from app.induction.symbolic.semantics import propose_semantics
 from app.pddl.model import Atom, GroundAction, Problem, TypedName
 from app.pddl.parser import parse_domain
+from app.pddl.simulator import Simulator
 
 DOMAIN = parse_domain(
     """
@@ -83,3 +92,25 @@ def test_exploration_walks_to_a_state_never_seen() -> None:
         )
         first = explore(context, random.Random(seed)).actions[0]
         assert first == GroundAction("east", ("c2", "c3")), seed
+
+
+def test_alike_actions_lend_their_preconditions_but_not_their_own_relation() -> None:
+    proposal = propose_semantics(DOMAIN, [move("east", "c1", "c2")], {"cell": CELLS})
+    lent = _sibling_literals(DOMAIN, DOMAIN.action("west"), proposal.hypotheses)
+    assert {str(lit) for lit in lent} == {"(at ?from)"}
+
+
+def test_the_walk_to_the_nearest_state_never_seen() -> None:
+    seen = [move("east", "c1", "c2"), move("west", "c2", "c1")]
+    proposal = propose_semantics(DOMAIN, seen, {"cell": CELLS})
+    learned = replace(DOMAIN, actions=tuple(proposal.actions[a.name] for a in DOMAIN.actions))
+    objects = tuple(TypedName(c, ("cell",)) for c in CELLS)
+    problem = Problem("p", "line", objects, at("c1").true_atoms, Atom("at", ("c4",)))
+    states = {s.true_atoms for t in seen for s in (t.before, t.after)}
+    path = _path_to_novelty(
+        Simulator(learned, problem), at("c1").true_atoms, states, frozenset({"east", "west"})
+    )
+    assert path == (GroundAction("east", ("c1", "c2")), GroundAction("east", ("c2", "c3")))
+    everything = states | {at(c).true_atoms for c in CELLS}
+    simulator = Simulator(learned, problem)
+    assert _path_to_novelty(simulator, at("c1").true_atoms, everything, frozenset({"east"})) == ()

@@ -101,6 +101,12 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
         if best is None:
             break
         action, predictable = best
+        if not chosen and predictable and not novel(action):
+            # Nothing to learn next door: walk (by what is known) to the nearest state never
+            # seen, where an effect may show that no state seen so far could.
+            path = _path_to_novelty(simulator, state, seen, _known(hypotheses))
+            if path:
+                return Trajectory(path, "explore", "to the nearest state never seen")
         chosen.append(action)
         if not predictable or not simulator.is_applicable(state, action):
             break
@@ -108,6 +114,44 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
         seen.add(state)
     note = "no informative action" if not chosen else ""
     return Trajectory(tuple(chosen), "explore", note)
+
+
+NOVELTY_SEARCH_LIMIT = 400  # states expanded at most in the search for an unseen one
+
+
+def _known(hypotheses: dict[str, ActionHypothesis]) -> frozenset[str]:
+    return frozenset(name for name, h in hypotheses.items() if h.known)
+
+
+def _path_to_novelty(
+    simulator: Simulator, start: frozenset[Atom], seen: set[frozenset[Atom]], known: frozenset[str]
+) -> tuple[GroundAction, ...]:
+    """Breadth-first, by the actions seen to succeed as the believed domain has them: the
+    shortest path to a state never seen (empty when none is near enough)."""
+    parents: dict[frozenset[Atom], tuple[frozenset[Atom], GroundAction] | None] = {start: None}
+    frontier = [start]
+    expanded = 0
+    while frontier and expanded < NOVELTY_SEARCH_LIMIT:
+        following: list[frozenset[Atom]] = []
+        for state in frontier:
+            expanded += 1
+            for action in simulator.applicable(state):
+                if action.name not in known:
+                    continue
+                after = simulator.apply(state, action)
+                if after in parents:
+                    continue
+                parents[after] = (state, action)
+                if after not in seen:
+                    path: list[GroundAction] = []
+                    node: frozenset[Atom] = after
+                    while (link := parents[node]) is not None:
+                        node, step = link
+                        path.append(step)
+                    return tuple(reversed(path))
+                following.append(after)
+        frontier = following
+    return ()
 
 
 _WELL_TYPED: dict[tuple[Domain, tuple[TypedName, ...]], list[GroundAction]] = {}
@@ -171,7 +215,10 @@ def _best_action(
     recent = _recently_changed(context.transitions)
     table = ObjectTable(context.skeleton, context.problem)
     for action in context.skeleton.actions:
-        schema = _Schema(context.skeleton, action, hypotheses.get(action.name), failures, recent)
+        siblings = _sibling_literals(context.skeleton, action, hypotheses)
+        schema = _Schema(
+            context.skeleton, action, hypotheses.get(action.name), failures, recent, siblings
+        )
         candidates = list(groundings.get(action.name, ()))
         candidates += [g for g in schema.beam(action, table, keys) if g not in candidates]
         # An action that already failed twice here is likely blocked by something this
@@ -206,6 +253,7 @@ class _Schema:
         hypothesis: ActionHypothesis | None,
         failures: list[Transition],
         recent: frozenset[str],
+        siblings: frozenset[Literal] = frozenset(),
     ) -> None:
         self.hypothesis = hypothesis
         self.recent = recent
@@ -226,7 +274,12 @@ class _Schema:
         # The prior of an action never seen to succeed (see ``score``): each candidate
         # literal is a precondition with a small chance, more when the predicate is named
         # like its parameter; every failure says one of the literals false then was one.
-        prior = [_prior(lit, len(literals), len(action.parameters), action) for lit in literals]
+        prior = [
+            NAMED_PRIOR
+            if lit in siblings
+            else _prior(lit, len(literals), len(action.parameters), action)
+            for lit in literals
+        ]
         self.absent = [math.log1p(-p) for p in prior]
         position = {lit: i for i, lit in enumerate(literals)}
         self.clause_index = (
@@ -342,6 +395,31 @@ def _name_prior(literal: Literal) -> float:
     if len(param) < 3 or len(predicate) < 3:
         return 0.0
     return NAME_BONUS if predicate.startswith(param) or param.startswith(predicate) else 0.0
+
+
+def _sibling_literals(
+    domain: Domain, action: Action, hypotheses: dict[str, ActionHypothesis]
+) -> frozenset[Literal]:
+    """The precondition literals of known actions with the same parameter types, renamed by
+    position: actions alike in signature (up, down, left, right) tend to need alike facts.
+    A relation named like the known action itself is left out: it is that action's own, as
+    (up ?from ?to) is up's."""
+    types = tuple(p.types for p in action.parameters)
+    out: set[Literal] = set()
+    for other in domain.actions:
+        h = hypotheses.get(other.name)
+        if other.name == action.name or h is None or not h.known:
+            continue
+        if tuple(p.types for p in other.parameters) != types:
+            continue
+        rename = {p.name: q.name for p, q in zip(other.parameters, action.parameters, strict=True)}
+        chosen = {str(f) for f in h.precondition}
+        for lit in h.kept:
+            if str(lit.formula()) not in chosen or not lit.positive or _action_named(lit, other):
+                continue
+            args = tuple(rename.get(a, a) for a in lit.atom.args)
+            out.add(Literal(Atom(lit.atom.predicate, args)))
+    return frozenset(out)
 
 
 def _action_named(literal: Literal, action: Action) -> bool:
