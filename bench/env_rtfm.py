@@ -4,9 +4,9 @@ figures.
 
     .venv/bin/python bench/env_rtfm.py [--seeds 10] [--ablation-seeds 3] [--wall 240]
 
-Rows: the paper's 10 x 10 room over N seeds with the full loop, then one row per ablation
-switch (prospection, error prediction, problem-file check off) over fewer seeds, then a
-6 x 6 room for scale. Each run is capped at 1000 steps, 400 iterations and ``--wall``
+Rows: the paper's 10 x 10 room over N seeds with the full loop, the same on the first K
+seeds, one row per ablation switch (prospection, error prediction, problem-file check off)
+over those K seeds, then a 6 x 6 room for scale. Each run is capped at 1000 steps, 400 iterations and ``--wall``
 seconds. Win is the environment's measure (1 when the game was won within 100 actions of
 its last restart; see app/envs/rtfm.py). Results go to ``bench/results/env-rtfm.md``.
 """
@@ -73,7 +73,11 @@ def main() -> None:
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     groups: list[tuple[str, list[dict[str, Any]]]] = []
-    groups.append(("10 x 10, full loop", [run(s, 10, args.wall, {}) for s in range(args.seeds)]))
+    full = [run(s, 10, args.wall, {}) for s in range(args.seeds)]
+    groups.append(("10 x 10, full loop", full))
+    # The ablations run on the first seeds only: the full loop on those seeds beside them.
+    same = f"10 x 10, full loop, seeds 0-{args.ablation_seeds - 1}"
+    groups.append((same, full[: args.ablation_seeds]))
     for name, switches in ABLATIONS.items():
         rows = [run(s, 10, args.wall, switches) for s in range(args.ablation_seeds)]
         groups.append((f"10 x 10, {name}", rows))
@@ -111,6 +115,8 @@ def write(args: argparse.Namespace, groups: list[tuple[str, list[dict[str, Any]]
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, rows in groups:
+        if name.startswith("10 x 10, full loop, seeds"):
+            continue  # the same runs as the row above
         for r in rows:
             lines.append(
                 f"| {name} | {r['seed']} | {r['status']} | {100 * r['f1']:.1f} | "
