@@ -6,9 +6,10 @@ figures.
 
 Rows: the paper's 10 x 10 room over N seeds with the full loop, the same on the first K
 seeds, one row per ablation switch (prospection, error prediction, problem-file check off)
-over those K seeds, then a 6 x 6 room for scale. Each run is capped at 1000 steps, 400 iterations and ``--wall``
-seconds. Win is the environment's measure (1 when the game was won within 100 actions of
-its last restart; see app/envs/rtfm.py). Results go to ``bench/results/env-rtfm.md``.
+over those K seeds, then a 6 x 6 room for scale. Each run is capped at 1000 steps, 400
+iterations and ``--wall`` seconds. Win is the environment's measure (1 when the game was
+won within 100 actions of its last restart; see app/envs/rtfm.py). Results go to
+``bench/results/env-rtfm.md``.
 """
 
 from __future__ import annotations
