@@ -1,6 +1,6 @@
 """Environments to act in: one protocol (:mod:`app.envs.base`), named by a registry.
 
-Importing this package registers the built-in environments (``pddl``, ``blocksworld``).
+Importing this package registers the built-in environments (``pddl``, ``blocksworld``, ``overcooked``).
 """
 
 from app.envs.base import (
@@ -14,6 +14,7 @@ from app.envs.base import (
     UnknownEnvironmentError,
 )
 from app.envs.blocksworld import BlocksworldEnvironment  # registers "blocksworld"
+from app.envs.overcooked import OvercookedEnvironment  # registers "overcooked"
 from app.envs.pddl_env import PddlEnvironment  # registers "pddl"
 from app.envs.registry import available_environments, make_environment, register
 from app.envs.remote import RemoteEnvironment  # registers "remote"
@@ -27,6 +28,7 @@ __all__ = [
     "Observability",
     "Observation",
     "OracleGoal",
+    "OvercookedEnvironment",
     "PddlEnvironment",
     "RemoteEnvironment",
     "StepResult",
