@@ -1,6 +1,7 @@
 """Environments to act in: one protocol (:mod:`app.envs.base`), named by a registry.
 
-Importing this package registers the built-in environments (``pddl``, ``blocksworld``, ``overcooked``).
+Importing this package registers the built-in environments (``pddl``, ``blocksworld``,
+``overcooked``).
 """
 
 from app.envs.base import (

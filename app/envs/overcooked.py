@@ -15,11 +15,10 @@ the MDP (a step that does not apply is a silent no-op and sends nothing to the M
   ``?from`` and ``?to`` is the floor cell next to it in that direction. Moves that would only
   turn the chef (into a counter) are not actions of this interface: facing is set by
   ``pick-up``/``put-down`` themselves, so it is no part of the observed state.
-- ``pick-up ?a ?c ?t ?k`` ("take a ?k from station ?t", empty-handed): the chef on ``?c`` turns towards the
-  station ``?t`` next to it (a move into it, blocked, so only a turn: one MDP step) and
-  interacts (a second MDP step). It applies only if that makes the chef hold ``?k`` where it
-  held no ``?k`` before: an onion or a dish from a dispenser or an item from a counter with
-  an empty hand. Otherwise the MDP state is left as it was (the interact is tried on a copy).
+- ``pick-up ?a ?c ?t ?k`` ("take a ?k from station ?t", empty-handed): the chef on ``?c``
+  turns towards the station ``?t`` next to it (a move into it, blocked, so only a turn:
+  one MDP step) and interacts (a second MDP step). It applies only if that makes the
+  empty-handed chef hold ``?k``: an onion or a dish from a dispenser, an item from a counter. Otherwise the MDP state is left as it was (the interact is tried on a copy).
 - ``put-down ?a ?c ?t ?k`` ("the ?k in hand onto or into ?t"): the same turn and interact;
   it applies only if it takes the held ``?k`` out of the hand: onto an empty counter, an onion
   into a pot with fewer than three, the dish into a pot whose soup is ready (the chef then
@@ -71,7 +70,7 @@ from app.envs.base import (
     StepResult,
 )
 from app.envs.registry import register
-from app.pddl.model import Atom, Domain, GroundAction, Problem, TypedName
+from app.pddl.model import Atom, Domain, GroundAction, TypedName
 from app.pddl.parser import parse_domain, parse_problem
 
 __all__ = ["DOMAIN", "WIN_HORIZON", "OvercookedEnvironment", "make_overcooked"]
@@ -143,7 +142,12 @@ DOMAIN = """
 """
 
 # The MDP's directions, (dx, dy) with y growing downwards, and the move action of each.
-MOVES: dict[str, tuple[int, int]] = {"up": (0, -1), "down": (0, 1), "left": (-1, 0), "right": (1, 0)}
+MOVES: dict[str, tuple[int, int]] = {
+    "up": (0, -1),
+    "down": (0, 1),
+    "left": (-1, 0),
+    "right": (1, 0),
+}
 RELATION = {"up": "north", "down": "south", "left": "west", "right": "east"}
 STATION_NAMES = {"X": "counter", "P": "pot", "O": "onions", "D": "dishes", "S": "serving"}
 INTERACT = "interact"
@@ -221,9 +225,7 @@ class OvercookedEnvironment(Environment):
         super().__init__()
         self._mdp_lib = _mdp_module()
         self._mdp = self._mdp_lib.OvercookedGridworld.from_layout_name(LAYOUT, cook_time=COOK_TIME)
-        self._action_cls = __import__(
-            "overcooked_ai_py.mdp.actions", fromlist=["Action"]
-        ).Action
+        self._action_cls = __import__("overcooked_ai_py.mdp.actions", fromlist=["Action"]).Action
         self._layout = Layout.of(self._mdp.terrain_mtx)
         self._domain = _domain()
         self._agents = tuple(f"agent{i}" for i in range(len(self._mdp.start_player_positions)))
@@ -324,7 +326,7 @@ class OvercookedEnvironment(Environment):
         if action.name in MOVES and len(args) == 3:
             start, target = floor.get(args[1]), floor.get(args[2])
             dx, dy = MOVES[action.name]
-            if start != player.position or target is None:
+            if start is None or start != player.position or target is None:
                 return None
             if target != (start[0] + dx, start[1] + dy):
                 return None
@@ -332,7 +334,7 @@ class OvercookedEnvironment(Environment):
         if action.name not in ("pick-up", "put-down") or len(args) != 4:
             return None
         cell, station, kind = floor.get(args[1]), stations.get(args[2]), args[3]
-        if cell != player.position or station is None or kind not in KINDS:
+        if cell is None or cell != player.position or station is None or kind not in KINDS:
             return None
         facing = (station[0] - cell[0], station[1] - cell[1])
         if facing not in MOVES.values():

@@ -10,12 +10,12 @@ from hypothesis import strategies as st
 
 pytest.importorskip("overcooked_ai_py")
 
-from app.envs import make_environment  # noqa: E402
-from app.envs.base import EnvSpecError  # noqa: E402
-from app.envs.overcooked import OvercookedEnvironment  # noqa: E402
-from app.pddl.grounding import ground_actions  # noqa: E402
-from app.pddl.model import Atom, GroundAction  # noqa: E402
-from app.pddl.simulator import Simulator  # noqa: E402
+from app.envs import make_environment
+from app.envs.base import EnvSpecError
+from app.envs.overcooked import OvercookedEnvironment
+from app.pddl.grounding import ground_actions
+from app.pddl.model import Atom, GroundAction
+from app.pddl.simulator import Simulator
 
 SOLUTION = [
     ("pick-up", "agent1", "cell-1-2", "onions-0-2", "onion"),
