@@ -18,7 +18,8 @@ the MDP (a step that does not apply is a silent no-op and sends nothing to the M
 - ``pick-up ?a ?c ?t ?k`` ("take a ?k from station ?t", empty-handed): the chef on ``?c``
   turns towards the station ``?t`` next to it (a move into it, blocked, so only a turn:
   one MDP step) and interacts (a second MDP step). It applies only if that makes the
-  empty-handed chef hold ``?k``: an onion or a dish from a dispenser, an item from a counter. Otherwise the MDP state is left as it was (the interact is tried on a copy).
+  empty-handed chef hold ``?k``: an onion or a dish from a dispenser, an item from a counter.
+  Otherwise the MDP state is left as it was (the interact is tried on a copy).
 - ``put-down ?a ?c ?t ?k`` ("the ?k in hand onto or into ?t"): the same turn and interact;
   it applies only if it takes the held ``?k`` out of the hand: onto an empty counter, an onion
   into a pot with fewer than three, the dish into a pot whose soup is ready (the chef then
