@@ -35,12 +35,15 @@ one or two onions, which no order accepts, cannot be cooked. Time is thus no par
 PDDL.
 
 Observation (perfect perception of the MDP state): ``(at ?a ?c)``, ``(hand-empty ?a)`` or
-``(holding ?a ?k)``, ``(clear ?t)`` or ``(on ?t ?k)`` for counters, a pot's ``(pot-empty ?t)``,
-``(pot-one ?t)``, ``(pot-two ?t)`` and ``(accepts ?t onion)`` below three onions,
-``(accepts ?t dish)`` once its soup is ready, ``(delivered)`` after a soup was served, and the
-static grid facts (``north``/``south``/``east``/``west`` between floor cells, ``next`` from a
-cell to an adjacent station, ``dispenses``, ``(accepts <serving> soup)``). ``render()`` is the
-package's own ``StateVisualizer`` (pygame, run headless with ``SDL_VIDEODRIVER=dummy``).
+``(holding ?a ?k)``; a counter ``(clear ?t)`` or ``(on ?t ?k)``; a pot ``(pot-empty ?t)``,
+``(pot-one ?t)`` or ``(pot-two ?t)`` with ``(accepts ?t onion)``, or ``(soup-ready ?t)`` with
+``(accepts ?t dish)``; ``(delivered)`` once a soup was served. ``(keeps ?t)``: what is put
+down on ``?t`` leaves the hand empty (counters, the serving window, a pot until its soup is
+ready; the dish put into a ready pot comes back with the soup). Static:
+``north``/``south``/``east``/``west`` between floor cells, ``next`` from a cell to an
+adjacent station, ``(counter ?t)``, ``(serving ?t)`` with ``(accepts ?t soup)``, and a
+dispenser's ``(on ?t onion)`` or ``(on ?t dish)`` (it always offers its item). ``render()`` is
+the package's own ``StateVisualizer`` (pygame, run headless with ``SDL_VIDEODRIVER=dummy``).
 
 Measure ``win``: the sparse reward the MDP paid for deliveries within the first
 :data:`WIN_HORIZON` environment steps of the current episode (since the last reset), over the
@@ -86,8 +89,7 @@ KINDS = ("onion", "dish", "soup")
 # natural reason for what happens to it.
 DOMAIN = """
 (define (domain overcooked-forced-coordination)
-  (:requirements :strips :typing :negative-preconditions :disjunctive-preconditions
-                 :conditional-effects)
+  (:requirements :strips :typing :disjunctive-preconditions :conditional-effects)
   (:types agent cell station kind)
   (:constants onion dish soup - kind)
   (:predicates
@@ -96,10 +98,11 @@ DOMAIN = """
     (east ?c - cell ?d - cell) (west ?c - cell ?d - cell)
     (next ?c - cell ?t - station)
     (pot-empty ?t - station) (pot-one ?t - station) (pot-two ?t - station)
+    (soup-ready ?t - station)
+    (clear ?t - station) (counter ?t - station) (serving ?t - station)
+    (keeps ?t - station)
     (accepts ?t - station ?k - kind)
-    (clear ?t - station)
     (on ?t - station ?k - kind)
-    (dispenses ?t - station ?k - kind)
     (hand-empty ?a - agent)
     (holding ?a - agent ?k - kind)
     (delivered))
@@ -121,25 +124,25 @@ DOMAIN = """
     :effect (and (at ?a ?to) (not (at ?a ?from))))
   (:action pick-up
     :parameters (?a - agent ?c - cell ?t - station ?k - kind)
-    :precondition (and (at ?a ?c) (next ?c ?t) (hand-empty ?a)
-                       (or (dispenses ?t ?k) (on ?t ?k)))
-    :effect (and (holding ?a ?k) (not (hand-empty ?a)) (not (on ?t ?k))
-                 (when (on ?t ?k) (clear ?t))))
+    :precondition (and (at ?a ?c) (next ?c ?t) (hand-empty ?a) (on ?t ?k))
+    :effect (and (holding ?a ?k) (not (hand-empty ?a))
+                 (when (counter ?t) (and (not (on ?t ?k)) (clear ?t)))))
   (:action put-down
     :parameters (?a - agent ?c - cell ?t - station ?k - kind)
     :precondition (and (at ?a ?c) (next ?c ?t) (holding ?a ?k)
                        (or (clear ?t) (accepts ?t ?k)))
     :effect (and (not (holding ?a ?k)) (not (clear ?t))
                  (when (clear ?t) (on ?t ?k))
-                 (when (not (accepts ?t dish)) (hand-empty ?a))
-                 (when (accepts ?t dish)
-                       (and (holding ?a soup) (not (accepts ?t dish)) (pot-empty ?t)
-                            (accepts ?t onion)))
+                 (when (keeps ?t) (hand-empty ?a))
                  (when (pot-empty ?t) (and (pot-one ?t) (not (pot-empty ?t))))
                  (when (pot-one ?t) (and (pot-two ?t) (not (pot-one ?t))))
                  (when (pot-two ?t)
-                       (and (not (pot-two ?t)) (not (accepts ?t onion)) (accepts ?t dish)))
-                 (when (accepts ?t soup) (delivered)))))
+                       (and (not (pot-two ?t)) (soup-ready ?t) (not (keeps ?t))
+                            (not (accepts ?t onion)) (accepts ?t dish)))
+                 (when (soup-ready ?t)
+                       (and (holding ?a soup) (not (soup-ready ?t)) (keeps ?t) (pot-empty ?t)
+                            (accepts ?t onion) (not (accepts ?t dish))))
+                 (when (serving ?t) (delivered)))))
 """
 
 # The MDP's directions, (dx, dy) with y growing downwards, and the move action of each.
@@ -209,12 +212,19 @@ class Layout:
                 letters[station] = letter
                 static.add(Atom("next", (name, station)))
         for station, letter in letters.items():
+            # A dispenser always offers its item: (on <dispenser> <item>) never changes.
             if letter == "O":
-                static.add(Atom("dispenses", (station, "onion")))
+                static.add(Atom("on", (station, "onion")))
             elif letter == "D":
-                static.add(Atom("dispenses", (station, "dish")))
+                static.add(Atom("on", (station, "dish")))
             elif letter == "S":
-                static.add(Atom("accepts", (station, "soup")))
+                static |= {
+                    Atom("serving", (station,)),
+                    Atom("keeps", (station,)),
+                    Atom("accepts", (station, "soup")),
+                }
+            elif letter == "X":
+                static |= {Atom("counter", (station,)), Atom("keeps", (station,))}
         return cls(floor, dict(sorted(stations.items())), letters, frozenset(static))
 
 
@@ -268,17 +278,18 @@ class OvercookedEnvironment(Environment):
 
     @staticmethod
     def _pot_atoms(station: str, soup: Any) -> set[Atom]:
+        idle = {Atom("keeps", (station,)), Atom("accepts", (station, "onion"))}
         if soup is None:
-            return {Atom("pot-empty", (station,)), Atom("accepts", (station, "onion"))}
+            return {Atom("pot-empty", (station,)), *idle}
         if soup.is_ready:
-            return {Atom("accepts", (station, "dish"))}
+            return {Atom("soup-ready", (station,)), Atom("accepts", (station, "dish"))}
         level = len(soup.ingredients)
         # With cook_time 1 and the third onion's interact a soup is never idle at three
         # onions nor cooking: anything else would be a state the PDDL cannot describe.
         if not soup.is_idle or level > 2:
             raise RuntimeError(f"pot {station} in an unexpected state: {soup!r}")
         name = ("pot-empty", "pot-one", "pot-two")[level]
-        return {Atom(name, (station,)), Atom("accepts", (station, "onion"))}
+        return {Atom(name, (station,)), *idle}
 
     def _cell(self, pos: Pos) -> str:
         return f"cell-{pos[0]}-{pos[1]}"
