@@ -187,3 +187,39 @@ def test_a_relation_seen_asymmetric_is_not_mirrored() -> None:
     after = frozenset({Atom("road", ("a", "b")), Atom("at", ("b",))})
     step_ = Transition(GroundAction("go", ("a", "b")), Snapshot(state), Snapshot(after))
     assert ("road", "road") not in mirrored_predicates(MAP, [step_])
+
+
+def test_a_constant_atom_is_no_effect_where_the_parameter_atom_explains_the_change() -> None:
+    """(held ?x) and (held gem) are one ground atom when ?x is gem: the delete seen then is
+    the parameter atom's, not a second unconditional (not (held gem))."""
+    from app.pddl.model import GroundAction
+
+    domain = parse_domain(
+        """
+        (define (domain gems)
+          (:requirements :typing :conditional-effects)
+          (:types thing)
+          (:constants gem - thing)
+          (:predicates (held ?x - thing) (shiny ?x - thing))
+          (:action drop :parameters (?x - thing)))
+        """
+    )
+
+    def drop(arg: str, before: list[str], after: list[str]) -> Transition:
+        parse = [Atom(t.split()[0], (t.split()[1],)) for t in (*before, *after)]
+        b, a = frozenset(parse[: len(before)]), frozenset(parse[len(before) :])
+        return Transition(GroundAction("drop", (arg,)), Snapshot(b), Snapshot(a))
+
+    transitions = [
+        drop("gem", ["held gem"], ["shiny gem"]),
+        drop("t1", ["held t1"], ["shiny gem"]),  # dropping anything makes the gem shine
+        drop("t2", ["held t2", "shiny gem"], ["shiny gem"]),
+    ]
+    objects = {"thing": ("gem", "t1", "t2"), "object": ("gem", "t1", "t2")}
+    action = propose_semantics(domain, transitions, objects).actions["drop"]
+    effects = set(action.effect.parts)  # type: ignore[union-attr]
+    assert Delete(Atom("held", ("?x",))) in effects
+    assert not any(Atom("held", ("gem",)) in (getattr(e, "atom", None), e) for e in effects)
+    assert not any(isinstance(e, When) and "held" in str(e.effect) for e in effects), effects
+    # A change of the constant atom that no parameter atom explains is still learned.
+    assert Add(Atom("shiny", ("gem",))) in effects, effects

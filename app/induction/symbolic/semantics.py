@@ -45,6 +45,7 @@ from app.pddl.model import (
     Effect,
     ForallEffect,
     Formula,
+    Not,
     Or,
     TypedName,
     When,
@@ -363,9 +364,19 @@ def _learn_effects(
     terms = action_terms(domain, action)
     effects: list[Effect] = []
     notes: list[str] = []
-    for atom in lifted_atoms(domain, terms):
+    constants = {c.name for c in domain.constants}
+    atoms = lifted_atoms(domain, terms)
+    # Atoms over parameters first: an atom naming a constant the action was called with is,
+    # in that call, the same ground atom as the one over the parameter, so a change the
+    # parameter atom's effect already explains says nothing about the constant atom.
+    learned: dict[Atom, list[Effect]] = {}
+    for atom in sorted(atoms, key=lambda a: any(x in constants for x in a.args)):
         cases = _cases(atom, action, successes, {})
-        effects += _effects_for(domain, action, atom, cases, caps, terms, (), notes)
+        if learned and constants.intersection(atom.args):
+            cases = _unexplained(atom, action, cases, learned)
+        found = _effects_for(domain, action, atom, cases, caps, terms, (), notes)
+        learned[atom] = found
+    effects += [e for atom in atoms for e in learned[atom]]
     if caps.conditional:
         for qtype, atom in _quantified_atoms(domain, action, successes):
             qvar = TypedName(QVAR, (qtype,))
@@ -400,6 +411,57 @@ def _cases(
         }[before, after]
         getattr(cases, key).append((t, b))
     return cases
+
+
+def _unexplained(
+    atom: Atom, action: Action, cases: _Cases, learned: Mapping[Atom, list[Effect]]
+) -> _Cases:
+    """``cases`` of a lifted atom naming constants, less the changes that the effect learned
+    for the same atom over a parameter (bound to that constant in the call) explains."""
+    params = [p.name for p in action.parameters]
+
+    def explained(case: tuple[Transition, dict[str, str]], make: type[Add | Delete]) -> bool:
+        t, b = case
+        for i, arg in enumerate(atom.args):
+            for p in params:
+                if b.get(p) != arg:
+                    continue
+                twin = Atom(atom.predicate, (*atom.args[:i], p, *atom.args[i + 1 :]))
+                for effect in learned.get(twin, ()):
+                    if _fires(effect, make, twin, b, t):
+                        return True
+        return False
+
+    return _Cases(
+        became_true=[c for c in cases.became_true if not explained(c, Add)],
+        stayed_false=cases.stayed_false,
+        became_false=[c for c in cases.became_false if not explained(c, Delete)],
+        stayed_true=cases.stayed_true,
+    )
+
+
+def _fires(
+    effect: Effect, make: type[Add | Delete], atom: Atom, b: dict[str, str], t: Transition
+) -> bool:
+    """Whether ``effect`` is ``make(atom)``, unconditional or with a condition that held
+    before ``t``."""
+    condition: Formula | None = None
+    if isinstance(effect, When):
+        condition, effect = effect.condition, effect.effect
+    if not isinstance(effect, make) or effect.atom != atom:
+        return False
+    if condition is None:
+        return True
+    parts = condition.parts if isinstance(condition, And) else (condition,)
+    for part in parts:
+        positive = not isinstance(part, Not)
+        inner = part.arg if isinstance(part, Not) else part
+        if not isinstance(inner, Atom):
+            return False
+        seen = literal_value(Literal(inner, positive), b, t.before.true_atoms, t.before.hidden)
+        if seen is not True:
+            return False
+    return True
 
 
 def _effects_for(
