@@ -49,7 +49,8 @@ Measure ``win``: the sparse reward the MDP paid for deliveries within the first
 :data:`WIN_HORIZON` environment steps of the current episode (since the last reset), over the
 optimal winning score, the reward of one three-onion soup (20), which the optimal plan earns
 well within those steps; capped at 1. So ``win`` is 1 if a soup was delivered within 100
-steps of the last reset, else 0.
+steps of the last reset, else 0. Also reported: ``episode_steps``, the steps since that
+reset (failed ones included).
 
 Options: ``seed`` (integer; the layout and its dynamics are deterministic, the seed only
 labels the run).
@@ -398,7 +399,10 @@ class OvercookedEnvironment(Environment):
         return buffer.getvalue()
 
     def measures(self) -> dict[str, float]:
-        return {"win": min(1.0, self._score / OPTIMAL_SCORE)}
+        return {
+            "win": min(1.0, self._score / OPTIMAL_SCORE),
+            "episode_steps": float(self._episode_steps),
+        }
 
     # -- evaluation only
 

@@ -80,9 +80,15 @@ def test_a_hand_made_plan_delivers_the_soup_and_wins(env: OvercookedEnvironment)
     env.reset(0)
     results = [env.step(_act(*step)) for step in SOLUTION]
     assert [r.done for r in results] == [False] * (len(SOLUTION) - 1) + [True]
-    assert env.measures() == {"win": 1.0}
+    assert env.measures() == {"win": 1.0, "episode_steps": float(len(SOLUTION))}
     env.reset(0)
-    assert env.measures() == {"win": 0.0}
+    assert env.measures() == {"win": 0.0, "episode_steps": 0.0}
+    # A soup served after the first 100 steps of the episode does not count.
+    for _ in range(100):
+        env.step(_act("left", "agent0", "cell-3-1", "cell-2-1"))
+    for step in SOLUTION:
+        env.step(_act(*step))
+    assert env.measures()["win"] == 0.0
 
 
 def test_what_does_not_apply_is_a_silent_no_op(env: OvercookedEnvironment) -> None:
