@@ -40,8 +40,8 @@ Observation (perfect perception of the MDP state): ``(at ?a ?c)``, ``(hand-empty
 ``(accepts ?t dish)``; ``(delivered)`` once a soup was served. ``(keeps ?t)``: what is put
 down on ``?t`` leaves the hand empty (counters, the serving window, a pot until its soup is
 ready; the dish put into a ready pot comes back with the soup). Static:
-``north``/``south``/``east``/``west`` between floor cells, ``next`` from a cell to an
-adjacent station, ``(counter ?t)``, ``(serving ?t)`` with ``(accepts ?t soup)``, and a
+``north``/``east`` between floor cells (``down`` reads ``north`` backwards), ``next`` from a
+cell to an adjacent station, ``(counter ?t)``, ``(serving ?t)`` with ``(accepts ?t soup)``, and a
 dispenser's ``(on ?t onion)`` or ``(on ?t dish)`` (it always offers its item). ``render()`` is
 the package's own ``StateVisualizer`` (pygame, run headless with ``SDL_VIDEODRIVER=dummy``).
 
@@ -95,8 +95,7 @@ DOMAIN = """
   (:constants onion dish soup - kind)
   (:predicates
     (at ?a - agent ?c - cell)
-    (north ?c - cell ?d - cell) (south ?c - cell ?d - cell)
-    (east ?c - cell ?d - cell) (west ?c - cell ?d - cell)
+    (north ?c - cell ?d - cell) (east ?c - cell ?d - cell)
     (next ?c - cell ?t - station)
     (pot-empty ?t - station) (pot-one ?t - station) (pot-two ?t - station)
     (soup-ready ?t - station)
@@ -113,11 +112,11 @@ DOMAIN = """
     :effect (and (at ?a ?to) (not (at ?a ?from))))
   (:action down
     :parameters (?a - agent ?from - cell ?to - cell)
-    :precondition (and (at ?a ?from) (south ?from ?to))
+    :precondition (and (at ?a ?from) (north ?to ?from))
     :effect (and (at ?a ?to) (not (at ?a ?from))))
   (:action left
     :parameters (?a - agent ?from - cell ?to - cell)
-    :precondition (and (at ?a ?from) (west ?from ?to))
+    :precondition (and (at ?a ?from) (east ?to ?from))
     :effect (and (at ?a ?to) (not (at ?a ?from))))
   (:action right
     :parameters (?a - agent ?from - cell ?to - cell)
@@ -153,7 +152,10 @@ MOVES: dict[str, tuple[int, int]] = {
     "left": (-1, 0),
     "right": (1, 0),
 }
-RELATION = {"up": "north", "down": "south", "left": "west", "right": "east"}
+# (north ?c ?d): ?d is the floor cell north of ?c; (east ?c ?d) likewise. Their converses
+# are not predicates of their own: a relation and its mirror image are always false
+# together, so a failure could never single out which of the two was needed.
+RELATION = {"up": "north", "right": "east"}
 STATION_NAMES = {"X": "counter", "P": "pot", "O": "onions", "D": "dishes", "S": "serving"}
 INTERACT = "interact"
 STAY = (0, 0)
@@ -205,7 +207,8 @@ class Layout:
                 if not (0 <= nx < width and 0 <= ny < height):
                     continue
                 if (nx, ny) in at:
-                    static.add(Atom(RELATION[move], (name, at[nx, ny])))
+                    if move in RELATION:
+                        static.add(Atom(RELATION[move], (name, at[nx, ny])))
                     continue
                 letter = terrain[ny][nx]
                 station = f"{STATION_NAMES[letter]}-{nx}-{ny}"
