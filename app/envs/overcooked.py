@@ -25,6 +25,11 @@ the MDP (a step that does not apply is a silent no-op and sends nothing to the M
   into a pot with fewer than three, the dish into a pot whose soup is ready (the chef then
   holds the soup), the soup onto the serving window.
 
+So NES counts these single actions, not MDP time steps (a pick-up is two, the third onion's
+put-down three). In this layout no floor cell has a floor neighbour to its left or right:
+``left`` and ``right`` never apply (in the MDP they could only turn a chef), so no learner
+ever sees them work, and their ground-truth paths cap the F1 a learner can reach (91.1).
+
 Cooking. In overcooked-ai 1.1.0 a pot with three onions does not start by itself: an
 empty-handed interact starts it, and cooking then takes ``cook_time`` time steps (20 by
 default). Here the MDP is built with ``cook_time=1`` (an MDP parameter) and the put-down of
