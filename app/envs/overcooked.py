@@ -42,13 +42,15 @@ PDDL.
 Observation (perfect perception of the MDP state): ``(at ?a ?c)``, ``(hand-empty ?a)`` or
 ``(holding ?a ?k)``; a counter ``(clear ?t)`` or ``(on ?t ?k)``; a pot ``(pot-empty ?t)``,
 ``(pot-one ?t)`` or ``(pot-two ?t)`` with ``(accepts ?t onion)``, or ``(soup-ready ?t)`` with
-``(accepts ?t dish)``; ``(delivered)`` once a soup was served. ``(keeps ?t)``: what is put
-down on ``?t`` leaves the hand empty (counters, the serving window, a pot until its soup is
-ready; the dish put into a ready pot comes back with the soup). Static:
+``(accepts ?t dish)``; ``(delivered)`` once a soup was served. ``(clear ?t)``: nothing lies
+on ``?t`` to be taken (also pots and the serving window, never dispensers); ``(keeps ?t)``:
+what is put down on ``?t`` leaves the hand empty (counters, the serving window, a pot until
+its soup is ready: the dish put into a ready pot comes back with the soup). Static:
 ``north``/``east`` between floor cells (``down`` reads ``north`` backwards), ``next`` from a
-cell to an adjacent station, ``(counter ?t)``, ``(serving ?t)`` with ``(accepts ?t soup)``, and a
-dispenser's ``(on ?t onion)`` or ``(on ?t dish)`` (it always offers its item). ``render()`` is
-the package's own ``StateVisualizer`` (pygame, run headless with ``SDL_VIDEODRIVER=dummy``).
+cell to an adjacent station, ``(counter ?t)`` with ``(accepts ?t k)`` for every kind,
+``(serving ?t)`` with ``(accepts ?t soup)``, and a dispenser's ``(on ?t onion)`` or
+``(on ?t dish)`` (it always offers its item). ``render()`` is the package's own
+``StateVisualizer`` (pygame, run headless with ``SDL_VIDEODRIVER=dummy``).
 
 Measure ``win``: the sparse reward the MDP paid for deliveries within the first
 :data:`WIN_HORIZON` environment steps of the current episode (since the last reset), over the
@@ -95,7 +97,7 @@ KINDS = ("onion", "dish", "soup")
 # natural reason for what happens to it.
 DOMAIN = """
 (define (domain overcooked-forced-coordination)
-  (:requirements :strips :typing :disjunctive-preconditions :conditional-effects)
+  (:requirements :strips :typing :conditional-effects)
   (:types agent cell station kind)
   (:constants onion dish soup - kind)
   (:predicates
@@ -134,10 +136,9 @@ DOMAIN = """
                  (when (counter ?t) (and (not (on ?t ?k)) (clear ?t)))))
   (:action put-down
     :parameters (?a - agent ?c - cell ?t - station ?k - kind)
-    :precondition (and (at ?a ?c) (next ?c ?t) (holding ?a ?k)
-                       (or (clear ?t) (accepts ?t ?k)))
-    :effect (and (not (holding ?a ?k)) (not (clear ?t))
-                 (when (clear ?t) (on ?t ?k))
+    :precondition (and (at ?a ?c) (next ?c ?t) (holding ?a ?k) (clear ?t) (accepts ?t ?k))
+    :effect (and (not (holding ?a ?k))
+                 (when (counter ?t) (and (on ?t ?k) (not (clear ?t))))
                  (when (keeps ?t) (hand-empty ?a))
                  (when (pot-empty ?t) (and (pot-one ?t) (not (pot-empty ?t))))
                  (when (pot-one ?t) (and (pot-two ?t) (not (pot-one ?t))))
@@ -230,10 +231,12 @@ class Layout:
                 static |= {
                     Atom("serving", (station,)),
                     Atom("keeps", (station,)),
+                    Atom("clear", (station,)),
                     Atom("accepts", (station, "soup")),
                 }
-            elif letter == "X":
+            elif letter == "X":  # a counter takes any item, when clear
                 static |= {Atom("counter", (station,)), Atom("keeps", (station,))}
+                static |= {Atom("accepts", (station, kind)) for kind in KINDS}
         return cls(floor, dict(sorted(stations.items())), letters, frozenset(static))
 
 
@@ -288,10 +291,15 @@ class OvercookedEnvironment(Environment):
     @staticmethod
     def _pot_atoms(station: str, soup: Any) -> set[Atom]:
         idle = {Atom("keeps", (station,)), Atom("accepts", (station, "onion"))}
+        idle.add(Atom("clear", (station,)))  # nothing lies in a pot to be picked up
         if soup is None:
             return {Atom("pot-empty", (station,)), *idle}
         if soup.is_ready:
-            return {Atom("soup-ready", (station,)), Atom("accepts", (station, "dish"))}
+            return {
+                Atom("soup-ready", (station,)),
+                Atom("accepts", (station, "dish")),
+                Atom("clear", (station,)),
+            }
         level = len(soup.ingredients)
         # With cook_time 1 and the third onion's interact a soup is never idle at three
         # onions nor cooking: anything else would be a state the PDDL cannot describe.
