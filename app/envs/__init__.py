@@ -1,6 +1,7 @@
 """Environments to act in: one protocol (:mod:`app.envs.base`), named by a registry.
 
-Importing this package registers the built-in environments (``pddl``, ``blocksworld``).
+Importing this package registers the built-in environments (``pddl``, ``blocksworld``,
+``household``, ``remote``).
 """
 
 from app.envs.base import (
@@ -14,6 +15,7 @@ from app.envs.base import (
     UnknownEnvironmentError,
 )
 from app.envs.blocksworld import BlocksworldEnvironment  # registers "blocksworld"
+from app.envs.household import HouseholdEnvironment  # registers "household"
 from app.envs.pddl_env import PddlEnvironment  # registers "pddl"
 from app.envs.registry import available_environments, make_environment, register
 from app.envs.remote import RemoteEnvironment  # registers "remote"
@@ -24,6 +26,7 @@ __all__ = [
     "EnvSpecError",
     "Environment",
     "GroundTruth",
+    "HouseholdEnvironment",
     "Observability",
     "Observation",
     "OracleGoal",
