@@ -169,6 +169,12 @@ class Environment(ABC):
     def oracle_goal(self) -> OracleGoal:
         """The symbolic goal, flagged as the oracle's (not inferred from the task text)."""
 
+    def survey(self) -> tuple[GroundAction, ...]:
+        """Actions that look around without touching what the task is about, which an
+        agent may run before problem init to build its map (the paper's ALFRED agent explores
+        the home first). Most environments are seen at once and have none."""
+        return ()
+
     def render(self) -> bytes | None:
         """A PNG image of the current state, or ``None`` where the environment has none."""
         return None
