@@ -35,6 +35,7 @@ from app.induction.modules import (
     TrajectorySampler,
 )
 from app.induction.state import LoopConfig, LoopState, Phase, Status
+from app.induction.symbolic.problem import with_first_sight
 from app.induction.symbolic.semantics import SemanticsProposal
 from app.llm.calls import LLMCaller
 from app.pddl.grounding import universe
@@ -180,19 +181,33 @@ def _init(state: LoopState, world: World) -> tuple[LoopState, Record]:
     goal = world.goal_generator.generate(world.env.task_text, world.skeleton, oracle)
     problem = world.problem_init.initial_problem(world.skeleton, observation, goal)
     snap = Snapshot.of(observation)
+    # The environment's survey (exploring a partially seen home first): its observations
+    # make the semantic map, what they show of the initial state goes into the problem file.
+    current, estimate, transitions = snap, problem.init, []
+    for action in world.env.survey()[: state.config.max_steps]:
+        after = Snapshot.of(world.env.step(action).observation)
+        transitions.append(Transition(action, current, after))
+        estimate = after.true_atoms | (estimate & after.hidden)
+        current = after
+    if transitions:
+        problem = with_first_sight(problem, snap, transitions)
     new = state.evolve(
         phase=Phase.SAMPLE,
         goal=goal,
         problem=problem,
         initial=snap,
-        current=snap,
-        estimate=problem.init,
+        current=current,
+        estimate=estimate,
+        transitions=tuple(transitions),
+        since_reset=tuple(t.action for t in transitions),
+        nes=len(transitions),
         belief=Belief.empty(world.skeleton),
     )
     record = {
         "objects": len(problem.objects),
         "init_atoms": len(problem.init),
         "hidden": len(snap.hidden),
+        "survey": len(transitions),
         "goal_source": goal.source,
     }
     return new, record
@@ -336,7 +351,9 @@ def _check(state: LoopState, world: World) -> tuple[LoopState, Record]:
         return state.evolve(phase=Phase.PREDICT), {"problem_ok": True}
     record = {"problem_ok": False, "differences": list(check.differences)}
     corrected = check.corrected
-    estimate = state.current.true_atoms | (corrected.init & state.current.hidden)
+    estimate = state.estimate  # after a change the estimate already holds what was seen
+    if not any(t.succeeded for t in state.transitions_since_reset):
+        estimate = state.current.true_atoms | (corrected.init & state.current.hidden)
     return state.evolve(phase=Phase.SAMPLE, problem=corrected, estimate=estimate), record
 
 

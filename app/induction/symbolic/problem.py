@@ -3,7 +3,8 @@
 The symbolic perception takes the objects and the atoms seen true; an atom the environment
 hid is assumed false until it is seen. Each reset's observation corrects the problem file
 (the loop merges what it shows); the checker corrects it between resets while the state is
-provably still the initial one.
+provably still the initial one, and, after actions, with what :func:`first_sight` shows of
+the initial state (an object found later in a closed fridge was there from the start).
 """
 
 from __future__ import annotations
@@ -14,7 +15,43 @@ from dataclasses import replace
 from app.envs.base import Observation
 from app.induction.evidence import Snapshot, Transition
 from app.induction.modules import Goal, ProblemCheck
-from app.pddl.model import Domain, Problem
+from app.pddl.model import Atom, Domain, Problem
+
+
+def first_sight(initial: Snapshot, transitions: Sequence[Transition]) -> dict[Atom, bool]:
+    """Atoms hidden in ``initial`` whose initial value the later observations show.
+
+    An atom first seen after some actions still has its initial value if none of the
+    successful actions before (or at) that sight names all of its arguments: an action
+    changes only atoms over its own arguments (and constants), the usual shape of a
+    domain's effects. So the apple first seen in the fridge, after going there and opening
+    it, was in the fridge from the start; an apple first seen after picking it up tells
+    nothing about where it was.
+    """
+    unseen = set(initial.hidden)
+    touched: list[frozenset[str]] = []
+    found: dict[Atom, bool] = {}
+    for t in transitions:
+        if t.succeeded:
+            touched.append(frozenset(t.action.args))
+        if not unseen:
+            break
+        seen = unseen - t.after.hidden
+        for atom in seen:
+            args = set(atom.args)
+            if not any(args <= names for names in touched):
+                found[atom] = atom in t.after.true_atoms
+        unseen -= seen
+    return found
+
+
+def with_first_sight(
+    problem: Problem, initial: Snapshot, transitions: Sequence[Transition]
+) -> Problem:
+    """The problem file with what :func:`first_sight` shows of the initial state."""
+    found = first_sight(initial, transitions)
+    init = (set(problem.init) - set(found)) | {a for a, v in found.items() if v}
+    return replace(problem, init=frozenset(init))
 
 
 class SymbolicProblemInit:
@@ -40,9 +77,19 @@ class SymbolicProblemChecker:
         """While nothing has changed since the reset (every action failed), the state is
         still the initial one: an atom now seen with another value than the problem file
         gives it (it was hidden when the file was made) is a file error, corrected here.
-        After a change, a difference may be an action's doing: the semantics answer it."""
+        After a change, a difference may be an action's doing: the semantics answer it,
+        except for atoms first seen since (:func:`first_sight`), which were as seen."""
         if any(t.succeeded for t in since_reset):
-            return ProblemCheck(None)
+            found = first_sight(initial, since_reset)
+            late = [a for a, v in found.items() if (a in problem.init) != v]
+            if not late:
+                return ProblemCheck(None)
+            init = (set(problem.init) - set(late)) | {a for a in late if found[a]}
+            diffs = tuple(
+                f"{a} was {'true' if found[a] else 'false'} at the start, first seen later"
+                for a in sorted(late, key=str)
+            )
+            return ProblemCheck(replace(problem, init=frozenset(init)), diffs)
         wrong = [atom for atom in (frozenset(problem.init) ^ observed.true_atoms) - observed.hidden]
         if not wrong:
             return ProblemCheck(None)
