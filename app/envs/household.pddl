@@ -8,11 +8,15 @@
 ;;   preconditions are outside what the learner can propose, and the meaning is kept.
 ;; - PickupObject names the receptacle (?r): ALFRED's forall-delete of inReceptacle becomes a
 ;;   delete on ?r, and (receptacleAtLocation ?r ?l), implied in ALFRED, is written out.
+;; - Pickup and Put need an openable receptacle open, as AI2-THOR does (ALFRED's planning
+;;   domain leaves it out; here an object put into a closed fridge could not be seen to be there).
 ;; - Clean/Heat/Cool/Slice need the object's cleanable/heatable/coolable/sliceable property and
 ;;   not to be clean/hot/cool/sliced already (repeating them changes nothing, as in ALFRED).
-;; - No action costs (the learner induces no numeric effects).
+;; - No action costs (the learner induces no numeric effects). ALFRED's type `object` is PDDL's root
+;;   type (every term would be one), so objects that can be picked up are of type `item`.
 (define (domain alfred-household)
-  (:requirements :typing :negative-preconditions :conditional-effects)
+  (:requirements :typing :negative-preconditions :disjunctive-preconditions
+                 :conditional-effects)
   (:types agent location receptacle item rtype otype)
   (:constants sinkbasintype microwavetype fridgetype - rtype knifetype - otype)
   (:predicates
@@ -57,13 +61,15 @@
   (:action PickupObject
     :parameters (?a - agent ?l - location ?o - item ?r - receptacle)
     :precondition (and (atLocation ?a ?l) (objectAtLocation ?o ?l) (inReceptacle ?o ?r)
-                       (receptacleAtLocation ?r ?l) (handEmpty ?a))
+                       (receptacleAtLocation ?r ?l) (handEmpty ?a)
+                       (or (not (openable ?r)) (opened ?r)))
     :effect (and (not (inReceptacle ?o ?r)) (not (objectAtLocation ?o ?l)) (holds ?a ?o)
                  (not (handEmpty ?a))))
 
   (:action PutObject
     :parameters (?a - agent ?l - location ?o - item ?r - receptacle)
-    :precondition (and (atLocation ?a ?l) (receptacleAtLocation ?r ?l) (holds ?a ?o))
+    :precondition (and (atLocation ?a ?l) (receptacleAtLocation ?r ?l) (holds ?a ?o)
+                       (or (not (openable ?r)) (opened ?r)))
     :effect (and (inReceptacle ?o ?r) (objectAtLocation ?o ?l) (not (holds ?a ?o))
                  (handEmpty ?a)))
 

@@ -401,6 +401,10 @@ class HouseholdEnvironment(Environment):
         s = self._state
         return o in s.inside and s.held != o and location_of(s.inside[o]) == loc
 
+    def _reachable(self, r: str) -> bool:
+        """Inside an openable receptacle only while it is open."""
+        return not self.home.openable(r) or r in self._state.opened
+
     def _goto(self, a: str, start: str, end: str) -> None:
         if self._at(a, start) and end in self.home.locations:
             self._state.at = end
@@ -416,13 +420,14 @@ class HouseholdEnvironment(Environment):
     def _pickup(self, a: str, loc: str, o: str, r: str) -> None:
         s = self._state
         ok = self._at(a, loc) and self._object_at(o, loc) and s.inside.get(o) == r
-        if ok and self._receptacle_at(r, loc) and s.held is None:
+        if ok and self._receptacle_at(r, loc) and s.held is None and self._reachable(r):
             del s.inside[o]
             s.held = o
 
     def _put(self, a: str, loc: str, o: str, r: str) -> None:
         s = self._state
-        if self._at(a, loc) and self._receptacle_at(r, loc) and s.held == o:
+        ok = self._at(a, loc) and self._receptacle_at(r, loc) and s.held == o
+        if ok and self._reachable(r):
             s.inside[o] = r
             s.held = None
 

@@ -93,15 +93,21 @@ def solve(env: HouseholdEnvironment) -> list[GroundAction]:
         here = there
         return there
 
+    def reach(r: str) -> str:
+        there = go(r)
+        if home.openable(r):
+            plan.append(GroundAction("openobject", (a, there, r)))
+        return there
+
     def pick(obj: str) -> None:
         r = home.start_in[obj]
-        plan.append(GroundAction("pickupobject", (a, go(r), obj, r)))
+        plan.append(GroundAction("pickupobject", (a, reach(r), obj, r)))
 
     o = home.target
     if home.template == "pick_slice_then_place":
         pick("knife1")
         plan.append(
-            GroundAction("putobject", (a, go(home.start_in[o]), "knife1", home.start_in[o]))
+            GroundAction("putobject", (a, reach(home.start_in[o]), "knife1", home.start_in[o]))
         )
         plan.append(GroundAction("pickupobject", (a, here, "knife1", home.start_in[o])))
         plan.append(GroundAction("sliceobject", (a, here, o, "knife1")))
@@ -118,7 +124,7 @@ def solve(env: HouseholdEnvironment) -> list[GroundAction]:
         plan.append(GroundAction("toggleobject", (a, go("sidetable1"), "desklamp1")))
     else:
         assert home.place is not None
-        plan.append(GroundAction("putobject", (a, go(home.place), o, home.place)))
+        plan.append(GroundAction("putobject", (a, reach(home.place), o, home.place)))
     return plan
 
 
@@ -190,3 +196,13 @@ def test_the_ground_truth_domain_agrees_with_the_native_dynamics(
         assert env.atoms() == state, action
         assert result.done == simulator.goal_reached(state)
         assert result.observation.true_atoms <= state
+
+
+def test_the_shipped_training_split_is_the_generated_one() -> None:
+    """``--goal-examples benchmarks/household/goal-examples.jsonl`` feeds retrieval."""
+    from pathlib import Path
+
+    from app.llm.retrieval import load_examples
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "household" / "goal-examples.jsonl"
+    assert load_examples(path) == training_examples(60)
