@@ -89,8 +89,13 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     state = frozenset(context.problem.init)
     chosen: list[GroundAction] = []
     simulator = Simulator(likely, context.problem)
-    for _ in range(context.horizon):
-        best = _best_action(context, hypotheses, groundings, state, failed_here, chosen, rng)
+    # Failures are remembered by the observation they happened in; under partial
+    # observability the estimated state holds more than was seen, so the first step is
+    # matched against the last observation instead.
+    seen = context.transitions[-1].after.true_atoms if context.transitions else state
+    for step in range(context.horizon):
+        here = seen if step == 0 else state
+        best = _best_action(context, hypotheses, groundings, state, failed_here, chosen, rng, here)
         if best is None:
             break
         action, predictable = best
@@ -155,7 +160,9 @@ def _best_action(
     failed_here: set[tuple[frozenset[Atom], GroundAction]],
     chosen: list[GroundAction],
     rng: random.Random,
+    here: frozenset[Atom] | None = None,
 ) -> tuple[GroundAction, bool] | None:
+    here = state if here is None else here
     best: tuple[tuple[int, float], float, GroundAction, bool] | None = None
     failures = [t for t in context.transitions if not t.succeeded]
     keys = _state_keys(state)
@@ -167,9 +174,9 @@ def _best_action(
         candidates += [g for g in schema.beam(action, table, keys) if g not in candidates]
         # An action that already failed twice here is likely blocked by something this
         # state lacks: first change the state with what is known.
-        blocked = sum(1 for st, g in failed_here if st == state and g.name == action.name) >= 2
+        blocked = sum(1 for st, g in failed_here if st == here and g.name == action.name) >= 2
         for g in candidates:
-            if (state, g) in failed_here or g in chosen:
+            if (here, g) in failed_here or g in chosen:
                 continue
             scored = schema.score(g, keys)
             if scored is None:
