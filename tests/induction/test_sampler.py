@@ -77,3 +77,18 @@ def test_a_grounding_no_better_than_a_failure_in_the_same_state_is_not_tried() -
         # Whatever it tries next makes true some literal that was false at the failure.
         assert action != GroundAction("drive", ("t1", "p1", "p2"))
         history.append(failed(*action.args))
+
+
+def test_a_failure_seen_in_a_partial_view_is_not_retried_from_the_estimated_state() -> None:
+    # The estimate (the problem's init) says more than the observation showed: here the
+    # view hid every atom, so the failure rules out no literal. It is still a failure of
+    # this grounding in this very view, and is not tried again right away.
+    from itertools import product
+
+    everything = frozenset(
+        Atom(p.name, args) for p in DOMAIN.predicates for args in product(NAMES, repeat=p.arity)
+    )
+    first = explore(context([]), random.Random(0)).actions[0]
+    view = Snapshot(frozenset(), everything)
+    again = explore(context([Transition(first, view, view)]), random.Random(0)).actions
+    assert again and again[0] != first
