@@ -6,7 +6,7 @@ symbolic backends (perfect perception: the observation is the true view), agains
 One task per seed (seed s: home s, template s mod 6, so every ALFRED template is covered),
 each run capped at ``--steps`` actions, ``--iterations`` iterations and ``--wall`` seconds.
 With ``--ablation-seeds N`` the first N seeds are run again with each ablation switch.
-Results go to ``bench/results/env-household.md``.
+Results go to ``bench/results/env-household.md`` (or ``--out``).
 """
 
 from __future__ import annotations
@@ -68,6 +68,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=600)
     parser.add_argument("--iterations", type=int, default=400)
     parser.add_argument("--observability", default="partial", choices=("partial", "full"))
+    parser.add_argument("--out", default="bench/results/env-household.md")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     config = LoopConfig(max_wall_s=args.wall, max_steps=args.steps, max_iterations=args.iterations)
@@ -78,6 +79,7 @@ def main() -> None:
     for switch in SWITCHES if args.ablation_seeds else ():
         ablated = replace(config, **{switch: False})
         rows[switch] = [run(s, ablated, args.observability) for s in range(args.ablation_seeds)]
+        print(switch, rows[switch], flush=True)
     write(args, rows)
 
 
@@ -117,7 +119,7 @@ def write(args: argparse.Namespace, rows: dict[str, list[dict[str, Any]]]) -> No
                 f"{100 * r['f1']:.1f} | {r['sr']:.0f} | {100 * r['gc']:.0f} | {r['nes']} | "
                 f"{r['nr']} | {r['wall_s']:.0f} |"
             )
-    out = ROOT / "bench" / "results" / "env-household.md"
+    out = ROOT / args.out
     out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines[:12]))
 
