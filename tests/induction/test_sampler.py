@@ -122,8 +122,21 @@ def test_under_a_partial_view_a_failure_counts_where_the_state_looked_the_same()
     # The state now shows (ball c), which was hidden then: it looked the same.
     assert once.here(ROOM_INIT, move_ab) == 1
     assert once.here(ROOM_INIT - {Atom("room", ("b",))}, move_ab) == 0
-    # Seen partially, it may have succeeded unseen: one retry, then no more.
-    assert not once.ruled_out(ROOM_INIT, move_ab)
-    assert _Failures([Transition(move_ab, seen, seen)] * 2).ruled_out(ROOM_INIT, move_ab)
+    assert once.ruled_out(ROOM_INIT, move_ab)
     full = Snapshot(ROOM_INIT)
     assert _Failures([Transition(move_ab, full, full)]).ruled_out(ROOM_INIT, move_ab)
+
+
+def test_a_failure_seen_in_a_partial_view_is_not_retried_from_the_estimated_state() -> None:
+    # The estimate (the problem's init) says more than the observation showed: here the
+    # view hid every atom, so the failure rules out no literal. It is still a failure of
+    # this grounding in this very view, and is not tried again right away.
+    from itertools import product
+
+    everything = frozenset(
+        Atom(p.name, args) for p in DOMAIN.predicates for args in product(NAMES, repeat=p.arity)
+    )
+    first = explore(context([]), random.Random(0)).actions[0]
+    view = Snapshot(frozenset(), everything)
+    again = explore(context([Transition(first, view, view)]), random.Random(0)).actions
+    assert again and again[0] != first

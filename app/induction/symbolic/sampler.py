@@ -215,11 +215,10 @@ class _Failures:
         )
 
     def ruled_out(self, state: frozenset[Atom], action: GroundAction) -> bool:
-        """Not worth trying here: it failed here, and once more if it may have succeeded
-        with nothing to show."""
-        count = self.here(state, action)
-        doubtful = any(may_be_silent_success(t) for t in self._by_action.get(action, ()))
-        return count >= (2 if doubtful else 1)
+        """Not worth trying again here: it failed in a state that looked like this one
+        (even a failure that may have been a silent success is unlikely to go otherwise
+        at once; its soft clause still leaves the groundings like it open)."""
+        return self.here(state, action) > 0
 
     def of_schema_here(self, state: frozenset[Atom], name: str) -> int:
         """How many groundings of ``name`` failed in a state that looked like ``state``."""
