@@ -4,7 +4,7 @@ and the server side, ``psalmv env-serve``, for any registered environment.
 The protocol (JSON over HTTP; the schema is in docs/remote.md):
 
     GET  /describe   -> {"name", "observability", "reset_free": bool, "skeleton": PDDL,
-                         "task_text",
+                         "task_text", "survey": ["(action ...)"],
                          "oracle_goal": PDDL formula | null,
                          "ground_truth": {"domain", "problem"} | null  (evaluation only)}
     POST /reset      {"seed": int | null}      -> {"observation": Observation}
@@ -90,6 +90,7 @@ def describe_json(env: Environment) -> dict[str, Any]:
         "name": env.name,
         "observability": str(env.observability),
         "reset_free": env.reset_free,
+        "survey": [str(a) for a in env.survey()],
         "skeleton": write_domain(env.skeleton()),
         "task_text": env.task_text,
         "oracle_goal": goal,
@@ -112,6 +113,9 @@ class RemoteEnvironment(Environment):
         self.name = f"remote:{description.get('name', '?')}"
         self.observability = Observability(description.get("observability", "full"))
         self.reset_free = bool(description.get("reset_free", False))
+        from app.induction.evidence import ground_action
+
+        self._survey = tuple(ground_action(str(a)) for a in description.get("survey") or ())
         self._skeleton = parse_domain(description["skeleton"])
         self._task_text = str(description.get("task_text", ""))
         goal = description.get("oracle_goal")
@@ -166,6 +170,9 @@ class RemoteEnvironment(Environment):
     def task_text(self) -> str:
         return self._task_text
 
+    def survey(self) -> tuple[GroundAction, ...]:
+        return self._survey
+
     def oracle_goal(self) -> OracleGoal:
         if self._goal is None:
             raise NotImplementedError("the remote environment gives no symbolic goal")
@@ -198,7 +205,7 @@ def make_remote(*, url: str = "", timeout_s: float = 30.0, retries: int = 3) -> 
         return RemoteEnvironment(url, float(timeout_s), retries)
     except EnvironmentUnavailableError as exc:
         raise EnvSpecError(str(exc)) from None
-    except (KeyError, TypeError, ValueError, PDDLError) as exc:
+    except (KeyError, TypeError, ValueError, IndexError, PDDLError) as exc:
         raise EnvSpecError(
             f"remote environment {url}: /describe is not the protocol's ({type(exc).__name__}: "
             f"{exc}); see docs/remote.md"

@@ -30,6 +30,9 @@ class DelegatingEnvironment(Environment):
     def oracle_goal(self) -> OracleGoal:
         return self.inner.oracle_goal()
 
+    def survey(self) -> tuple[GroundAction, ...]:
+        return self.inner.survey()
+
     def render(self) -> bytes | None:
         return self.inner.render()
 

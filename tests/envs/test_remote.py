@@ -112,6 +112,16 @@ def test_a_reset_free_environment_says_so_in_its_description() -> None:
     assert describe_json(make_environment("blocksworld", {}))["reset_free"] is False
 
 
+def test_the_survey_of_a_partially_seen_environment_is_described_and_passed_on() -> None:
+    from app.envs.remote import describe_json
+    from app.envs.wrappers import DelegatingEnvironment
+
+    home = make_environment("household", {"seed": 1})
+    survey = describe_json(home)["survey"]
+    assert survey and survey == [str(a) for a in home.survey()]
+    assert DelegatingEnvironment(home).survey() == home.survey()
+
+
 def test_a_remote_nobody_serves_is_a_clear_error() -> None:
     with pytest.raises(EnvSpecError, match="unreachable"):
         make_environment("remote", {"url": "http://127.0.0.1:9", "retries": 0})
