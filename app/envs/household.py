@@ -39,6 +39,7 @@ from app.envs.base import (
     OracleGoal,
     StepResult,
 )
+from app.envs.png import RGB, Canvas
 from app.envs.registry import register
 from app.pddl.model import And, Atom, Domain, GroundAction, Problem, TypedName
 from app.pddl.parser import parse_domain
@@ -377,6 +378,13 @@ class HouseholdEnvironment(Environment):
                 hidden.add(Atom("opened", (r,)))
         return Observation(self._objects, true - hidden, frozenset(hidden), image)
 
+    def render(self) -> bytes:
+        """The home as the agent would see it from above: a column per receptacle (open
+        ones light), its objects as squares coloured by kind, the agent's column marked,
+        the held object above the agent. Everything is drawn, seen or not: the picture is
+        for people watching the run, the learner gets the observation."""
+        return draw_home(self.home, self._state)
+
     # -- acting
 
     def _reset(self, seed: int | None) -> Observation:
@@ -515,6 +523,50 @@ _ACTIONS = {
     "toggleobject": HouseholdEnvironment._toggle,
     "sliceobject": HouseholdEnvironment._slice,
 }
+
+
+_KIND_COLOURS: tuple[RGB, ...] = (
+    (214, 39, 40),
+    (255, 127, 14),
+    (44, 160, 44),
+    (31, 119, 180),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (23, 190, 207),
+)
+
+
+def _colour(obj: str) -> RGB:
+    kind = _kind(obj)
+    return _KIND_COLOURS[sum(map(ord, kind)) % len(_KIND_COLOURS)]
+
+
+def draw_home(home: Home, state: _State, size: int = 16) -> bytes:
+    column, gap = 3 * size, 6
+    width = len(home.receptacles) * (column + gap) + gap
+    height = 9 * size
+    canvas = Canvas(width, height)
+    for i, r in enumerate(home.receptacles):
+        x = gap + i * (column + gap)
+        closed = home.openable(r) and r not in state.opened
+        canvas.rectangle(
+            x, 3 * size, column, 6 * size - gap, (120, 120, 120) if closed else (225, 225, 210)
+        )
+        inside = sorted(o for o, where in state.inside.items() if where == r and o != state.held)
+        for j, o in enumerate(inside):
+            canvas.rectangle(
+                x + 4 + (j % 2) * (size + 4),
+                4 * size + (j // 2) * (size + 4),
+                size,
+                size,
+                _colour(o),
+            )
+        if state.at == location_of(r):  # the agent stands here
+            canvas.rectangle(x, 2 * size, column, size // 2, (0, 0, 0))
+            if state.held is not None:
+                canvas.rectangle(x + size, 2, size, size, _colour(state.held))
+    return canvas.png()
 
 
 def training_examples(count: int = 60, first_seed: int = 100_000) -> list[tuple[str, str]]:

@@ -206,3 +206,14 @@ def test_the_shipped_training_split_is_the_generated_one() -> None:
 
     path = Path(__file__).resolve().parents[2] / "benchmarks" / "household" / "goal-examples.jsonl"
     assert load_examples(path) == training_examples(60)
+
+
+def test_it_renders_a_png_of_the_home_that_follows_the_agent() -> None:
+    from app.envs import make_environment
+
+    env = make_environment("household", {"seed": 1})
+    env.reset(0)
+    first = env.render()
+    assert first is not None and first.startswith(b"\x89PNG")
+    env.step(env.survey()[0])  # go to the first receptacle
+    assert env.render() != first
