@@ -254,3 +254,30 @@ def test_recovery_resumes_only_jobs_that_made_no_progress(
     assert_same_as_in_process(get_job(db_url, job.id), in_process())
     # A job that moved on is left alone.
     assert not recover_if_stale(db_url, job.id, seen, 0.0, dispatcher)
+
+
+@pytest.mark.parametrize(
+    ("env_name", "options", "config"),
+    [
+        # A survey at problem init: its actions are stored and replayed like any others.
+        ("household", {"seed": 1}, {"max_steps": 60, "max_iterations": 20}),
+        # Reset-free, with slips and the step-wise check.
+        (
+            "blocksworld",
+            {"task": 1, "failure_rate": 0.2, "reset_free": True},
+            {"hard_evidence": False},
+        ),
+    ],
+)
+def test_surveys_and_reset_free_runs_give_the_in_process_result_step_by_step(
+    db_url: str, dispatcher: ListDispatcher, env_name: str, options: dict, config: dict
+) -> None:
+    from app.induction.state import LoopConfig
+    from app.service.jobs import JobSpec
+
+    spec = JobSpec(env_name, options, "symbolic", LoopConfig(seed=0, **config))
+    expected = induce(make_environment(env_name, options), spec.config).summary()
+    job = create_job(db_url, spec, dispatcher)
+    drain(db_url, dispatcher, fresh_cache=True)
+    assert_same_as_in_process(get_job(db_url, job.id), expected)
+    assert count(db_url, ExecutedActionRow, job.id) == expected["nes"]
