@@ -114,3 +114,42 @@ def test_the_walk_to_the_nearest_state_never_seen() -> None:
     everything = states | {at(c).true_atoms for c in CELLS}
     simulator = Simulator(learned, problem)
     assert _path_to_novelty(simulator, at("c1").true_atoms, everything, frozenset({"east"})) == ()
+
+
+CARGO = parse_domain(
+    """
+    (define (domain cargo)
+      (:requirements :strips)
+      (:predicates (at ?x ?y) (in ?x ?y) (truck ?x) (empty ?x))
+      (:action load :parameters (?obj ?truck ?loc))
+      (:action unload :parameters (?obj ?truck ?loc))
+      (:action board :parameters (?driver ?truck ?loc)))
+    """
+)
+
+
+def test_an_inverse_is_not_lent_what_its_sibling_consumes_nor_a_parameter_named_otherwise() -> None:
+    before = frozenset(
+        {
+            Atom("at", ("o", "l")),
+            Atom("at", ("t", "l")),
+            Atom("truck", ("t",)),
+            Atom("empty", ("t",)),
+        }
+    )
+    after = (before - {Atom("at", ("o", "l"))}) | {Atom("in", ("o", "t"))}
+    loaded = Transition(GroundAction("load", ("o", "t", "l")), Snapshot(before), Snapshot(after))
+    names = {"object": ("o", "t", "l", "d")}
+    proposal = propose_semantics(CARGO, [loaded], names)
+    # load deletes (at ?obj ?loc) for good: unload, its likely inverse, is not lent it.
+    lent = {
+        str(lit) for lit in _sibling_literals(CARGO, CARGO.action("unload"), proposal.hypotheses)
+    }
+    assert "(at ?obj ?loc)" not in lent
+    assert {"(at ?truck ?loc)", "(truck ?truck)", "(empty ?truck)"} <= lent
+    # board's ?driver is not load's ?obj: nothing about it is lent (untyped: names are types).
+    lent = {
+        str(lit) for lit in _sibling_literals(CARGO, CARGO.action("board"), proposal.hypotheses)
+    }
+    assert not any("?driver" in lit for lit in lent)
+    assert "(at ?truck ?loc)" in lent

@@ -13,8 +13,10 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import random
+from collections import Counter
 from collections.abc import Callable, Sequence
 from operator import itemgetter
 
@@ -22,9 +24,21 @@ from app.belief import to_domain
 from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import Literal, candidate_literals, false_before
 from app.induction.modules import SamplingContext, Trajectory
+from app.induction.symbolic.approach import reachable_atoms, way_to
 from app.induction.symbolic.semantics import ActionHypothesis
 from app.pddl.grounding import Grounder, ObjectTable
-from app.pddl.model import Action, Atom, Domain, GroundAction, Problem, TypedName
+from app.pddl.model import (
+    Action,
+    Add,
+    AndEffect,
+    Atom,
+    Delete,
+    Domain,
+    Effect,
+    GroundAction,
+    Problem,
+    TypedName,
+)
 from app.pddl.simulator import Simulator
 from app.planner import plan
 
@@ -98,9 +112,16 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
 
     for _ in range(context.horizon):
         best = _best_action(context, hypotheses, groundings, state, failed_here, chosen, rng, novel)
+        if not chosen and (best is None or best[2] < TIER_UNKNOWN):
+            # No untried action is worth trying here: plan a way to where one may work.
+            way = _approach_untried(
+                context, hypotheses, groundings, state, likely, simulator, failed_here
+            )
+            if way:
+                return Trajectory(way, "explore", f"to where {way[-1]} may work")
         if best is None:
             break
-        action, predictable = best
+        action, predictable, _ = best
         if not chosen and predictable and not novel(action):
             # Nothing to learn next door: walk (by what is known) to the nearest state never
             # seen, where an effect may show that no state seen so far could.
@@ -114,6 +135,78 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
         seen.add(state)
     note = "no informative action" if not chosen else ""
     return Trajectory(tuple(chosen), "explore", note)
+
+
+APPROACH_TRIES = 3  # planner calls at most, best candidate first
+
+
+def _approach_untried(
+    context: SamplingContext,
+    hypotheses: dict[str, ActionHypothesis],
+    groundings: dict[str, list[GroundAction]],
+    state: frozenset[Atom],
+    likely: Domain,
+    simulator: Simulator,
+    failed_here: _Failures,
+) -> tuple[GroundAction, ...]:
+    """The way (by learned actions) to a state where an action never seen to succeed may
+    work, and that action: the grounding whose failures' clauses and likely literals the
+    learned actions can satisfy best (see :meth:`_Schema.approach`). Empty when none."""
+    known = _known(hypotheses)
+    untried = [a for a in context.skeleton.actions if a.name not in known]
+    if not known or not untried:
+        return ()
+    reachable = _state_keys(reachable_atoms(simulator, state, known))
+    keys = _state_keys(state)
+    clash = _never_together(context.transitions)
+    failures = [t for t in context.transitions if not t.succeeded]
+    table = ObjectTable(context.skeleton, context.problem)
+    options: list[tuple[float, str, GroundAction, frozenset[Atom]]] = []
+    for action in untried:
+        siblings = _sibling_literals(context.skeleton, action, hypotheses)
+        schema = _Schema(context.skeleton, action, None, failures, frozenset(), siblings)
+        candidates = list(groundings.get(action.name, ()))
+        candidates += [g for g in schema.beam(action, table, keys) if g not in candidates]
+        for g in candidates:
+            found = schema.approach(g, keys, reachable, clash)
+            if found is not None:
+                options.append((found[0], str(g), g, found[1]))
+    options.sort(key=lambda o: (-o[0], o[1]))
+    for _, _, g, goal in options[:APPROACH_TRIES]:
+        way = way_to(likely, context.problem, known, goal)
+        if way and not failed_here.ruled_out(_end_state(simulator, state, way), g):
+            return (*way, g)
+    return ()
+
+
+def _never_together(transitions: Sequence[Transition]) -> Callable[[_Key, _Key], bool]:
+    """Whether two atoms' predicates were each seen but never true together (or, for one
+    predicate, never two of its atoms at once, as one ``holding`` per hand): a cheap mutex
+    from what was observed, so that a way is not planned to an impossible state."""
+    seen: set[str] = set()
+    together: set[tuple[str, str]] = set()
+    for t in transitions:
+        for snapshot in (t.before, t.after):
+            counts = Counter(a.predicate for a in snapshot.true_atoms)
+            names = sorted(counts)
+            seen.update(names)
+            together.update((p, p) for p in names if counts[p] > 1)
+            together.update(itertools.combinations(names, 2))
+
+    def clash(a: _Key, b: _Key) -> bool:
+        p, q = sorted((a[0], b[0]))
+        return a != b and p in seen and q in seen and (p, q) not in together
+
+    return clash
+
+
+def _end_state(
+    simulator: Simulator, state: frozenset[Atom], way: Sequence[GroundAction]
+) -> frozenset[Atom]:
+    """Where ``way`` leads by the believed domain (it was planned on it: every step applies)."""
+    for step in way:
+        state = simulator.apply(state, step)
+    return state
 
 
 NOVELTY_SEARCH_LIMIT = 400  # states expanded at most in the search for an unseen one
@@ -236,7 +329,8 @@ def _best_action(
     chosen: list[GroundAction],
     rng: random.Random,
     novel: Callable[[GroundAction], bool] = lambda _: False,
-) -> tuple[GroundAction, bool] | None:
+) -> tuple[GroundAction, bool, int] | None:
+    """The most informative action here, whether its outcome is predictable, and its tier."""
     best: tuple[tuple[int, float], float, GroundAction, bool] | None = None
     failures = [t for t in context.transitions if not t.succeeded]
     keys = _state_keys(state)
@@ -268,7 +362,7 @@ def _best_action(
                 best = key
     if best is None:
         return None
-    return best[2], best[3]
+    return best[2], best[3], best[0][0]
 
 
 class _Schema:
@@ -318,6 +412,8 @@ class _Schema:
             else _prior(lit, len(literals), len(action.parameters), action)
             for lit in literals
         ]
+        self.literals = literals
+        self.prior = prior
         self.absent = [math.log1p(-p) for p in prior]
         position = {lit: i for i, lit in enumerate(literals)}
         self.clause_index = (
@@ -330,12 +426,90 @@ class _Schema:
             satisfied = _clause_chance(sum(self.absent[i] for i in members), is_soft)
             for i in members:
                 posterior[i] = max(posterior[i], min(MAX_POSTERIOR, prior[i] / satisfied))
+        self.posterior = posterior
         # Beam search ranks partial groundings by the posterior cost of their false literals.
         # (For a known action: groundings where its kept literals hold.)
         self.weights = [0.0 for _ in literals]
         self.penalties = [1.0 if self.known else -math.log1p(-p) for p in posterior]
         confirmed = set(hypothesis.confirmed) if hypothesis is not None else set()
         self.confirmed = [lit in confirmed for lit in literals]
+
+    def approach(
+        self,
+        g: GroundAction,
+        keys: set[_Key],
+        reachable: set[_Key],
+        clash: Callable[[_Key, _Key], bool] = lambda a, b: False,
+    ) -> tuple[float, frozenset[Atom]] | None:
+        """For an action never seen to succeed: the atoms to make true first so that ``g``
+        may work, and the log-chance it then works, less a cost per atom. The atoms: each
+        likely literal (named, lent), one literal per failure clause that holds nowhere
+        now, then each literal likely enough to be worth the way; all among the
+        ``reachable``, none that ``clash`` (never seen together) with one chosen before.
+        A literal true now that clashes with a chosen one counts as false then. None when
+        nothing need change, or a needed atom is out of reach."""
+        if self.known:
+            return None
+        args = g.args
+        held = [key(args) for key, _ in self.compiled]
+        values = [
+            (k in keys) == positive for k, (_, positive) in zip(held, self.compiled, strict=True)
+        ]
+        goal: list[int] = []
+
+        def open_(i: int) -> bool:
+            """Reachable, false now, and compatible with what is chosen."""
+            return (
+                self.compiled[i][1]
+                and not values[i]
+                and held[i] in reachable
+                and not any(clash(held[i], held[j]) for j in goal)
+            )
+
+        for i, p in enumerate(self.prior):
+            if p >= NAMED_PRIOR and not values[i]:
+                if not open_(i):
+                    return None  # a likely precondition the learned actions cannot make
+                goal.append(i)
+        dead = [
+            members
+            for members, is_soft in self.clause_index
+            if not is_soft and not any(values[i] or i in goal for i in members)
+        ]
+        while dead:
+            # The reachable literal that revives the most clauses, the likelier first.
+            count: dict[int, int] = {}
+            for members in dead:
+                for i in members:
+                    if open_(i):
+                        count[i] = count.get(i, 0) + 1
+            if not count:
+                return None
+            pick = max(count, key=lambda i: (count[i], self.prior[i], -i))
+            goal.append(pick)
+            dead = [m for m in dead if pick not in m]
+        # Worth the way: a literal whose making raises the chance more than the way costs.
+        for i in sorted(range(len(held)), key=lambda i: -self.posterior[i]):
+            if -math.log1p(-self.posterior[i]) <= APPROACH_COST:
+                break
+            if i not in goal and open_(i):
+                goal.append(i)
+        if not goal:
+            return None
+        chosen = set(goal)
+        after = [
+            i in chosen or (v and not any(clash(held[i], held[j]) for j in goal))
+            for i, v in enumerate(values)
+        ]
+        logp = sum(a for a, v in zip(self.absent, after, strict=True) if not v)
+        for members, is_soft in self.clause_index:
+            alive = sum(self.absent[i] for i in members if after[i])
+            if alive == 0.0 and not is_soft:
+                return None  # what the way undoes leaves a failure's clause dead
+            logp += math.log(_clause_chance(alive, is_soft))
+        atoms = frozenset(Atom(held[i][0], held[i][1]) for i in goal)
+        repeated = 0.0 if len(set(args)) == len(args) else REPEATED_PENALTY
+        return logp - APPROACH_COST * len(goal) - repeated, atoms
 
     def beam(
         self, action: Action, table: ObjectTable, keys: set[_Key], width: int = BEAM_WIDTH
@@ -374,7 +548,7 @@ class _Schema:
         self, g: GroundAction, keys: set[tuple[str, tuple[str, ...]]]
     ) -> tuple[tuple[int, float], bool] | None:
         args = g.args
-        repeated = 0.0 if len(set(args)) == len(args) else 5.0
+        repeated = 0.0 if len(set(args)) == len(args) else REPEATED_PENALTY
         if not self.known:
             values = [(key(args) in keys) == positive for key, positive in self.compiled]
             # log P(success) up to a constant, literals independent a priori: no false
@@ -405,6 +579,8 @@ PRECONDITIONS_PER_PARAMETER = 1.5  # the expected size of a precondition, per pa
 MAX_PRIOR, MAX_POSTERIOR = 0.3, 0.95
 NAMED_PRIOR = 0.7  # a unary atom named like its parameter, as (truck ?truck)
 RECENT_BONUS = 0.5
+REPEATED_PENALTY = 5.0  # a grounding naming one object twice (rarely what an action needs)
+APPROACH_COST = 0.25  # per atom to make true before an untried action (a longer way there)
 NOVELTY_BONUS = 1.0  # a known action believed to reach a state never seen (over 2/(1+n))
 
 
@@ -454,7 +630,12 @@ def _sibling_literals(
     """The precondition literals of known actions with the same parameter types, renamed by
     position: actions alike in signature (up, down, left, right) tend to need alike facts.
     A relation named like the known action itself is left out: it is that action's own, as
-    (up ?from ?to) is up's."""
+    (up ?from ?to) is up's. So is a fact the known action deletes for good: the action alike
+    may well be its inverse, which needs what the first one makes (unload needs the load in
+    the truck, not the load at the place); a fact that moves between parameters, as
+    (agent-at ?from) to (agent-at ?to), is lent. Only literals over parameters named alike
+    in both are lent: in an untyped skeleton the names are the types (board-truck's
+    ?driver is not load-truck's ?obj)."""
     types = tuple(p.types for p in action.parameters)
     out: set[Literal] = set()
     for other in domain.actions:
@@ -463,14 +644,39 @@ def _sibling_literals(
             continue
         if tuple(p.types for p in other.parameters) != types:
             continue
-        rename = {p.name: q.name for p, q in zip(other.parameters, action.parameters, strict=True)}
+        pairs = zip(other.parameters, action.parameters, strict=True)
+        rename = {p.name: q.name for p, q in pairs if _stem(p.name) == _stem(q.name)}
+        own = {p.name for p in other.parameters}
         chosen = {str(f) for f in h.precondition}
+        deleted, moved = _consumed(h.effect)
         for lit in h.kept:
             if str(lit.formula()) not in chosen or not lit.positive or _action_named(lit, other):
                 continue
+            if lit.atom in deleted and lit.atom.predicate not in moved:
+                continue
+            if any(a in own and a not in rename for a in lit.atom.args):
+                continue  # about a parameter the other action names otherwise: not alike
             args = tuple(rename.get(a, a) for a in lit.atom.args)
             out.add(Literal(Atom(lit.atom.predicate, args)))
     return frozenset(out)
+
+
+def _consumed(effects: Sequence[Effect]) -> tuple[frozenset[Atom], frozenset[str]]:
+    """The atoms an effect deletes unconditionally, and the predicates of those it deletes
+    and adds over other arguments (a fact that moves)."""
+    flat: list[Effect] = list(effects)
+    deleted: set[Atom] = set()
+    added: set[Atom] = set()
+    while flat:
+        e = flat.pop()
+        if isinstance(e, AndEffect):
+            flat.extend(e.parts)
+        elif isinstance(e, Delete):
+            deleted.add(e.atom)
+        elif isinstance(e, Add):
+            added.add(e.atom)
+    moved = {a.predicate for a in deleted} & {a.predicate for a in added - deleted}
+    return frozenset(deleted), frozenset(moved)
 
 
 def _action_named(literal: Literal, action: Action) -> bool:

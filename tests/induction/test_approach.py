@@ -1,0 +1,125 @@
+"""Goal-directed exploration: when an untried action keeps failing here, the explorer plans
+(with the actions learned so far, on the real planner) a way to where the facts its failures
+lacked hold, and tries it there."""
+
+from __future__ import annotations
+
+import random
+
+from app.belief import Belief, to_domain
+from app.induction.evidence import Snapshot, Transition
+from app.induction.modules import SamplingContext
+from app.induction.symbolic.approach import reachable_atoms, way_to
+from app.induction.symbolic.sampler import explore
+from app.induction.symbolic.semantics import propose_semantics
+from app.pddl.model import Atom, GroundAction, Problem, TypedName
+from app.pddl.parser import parse_domain
+from app.pddl.simulator import Simulator
+
+TRUTH = parse_domain(
+    """
+    (define (domain drivers)
+      (:requirements :strips :typing)
+      (:types driver truck place)
+      (:predicates (at-driver ?d - driver ?p - place) (at-truck ?t - truck ?p - place)
+                   (road ?a ?b - place) (driving ?d - driver ?t - truck))
+      (:action walk :parameters (?d - driver ?from ?to - place)
+        :precondition (and (at-driver ?d ?from) (road ?from ?to))
+        :effect (and (not (at-driver ?d ?from)) (at-driver ?d ?to)))
+      (:action board :parameters (?d - driver ?t - truck ?p - place)
+        :precondition (and (at-driver ?d ?p) (at-truck ?t ?p))
+        :effect (and (not (at-driver ?d ?p)) (driving ?d ?t))))
+    """
+)
+SKELETON = parse_domain(
+    """
+    (define (domain drivers)
+      (:requirements :strips :typing)
+      (:types driver truck place)
+      (:predicates (at-driver ?d - driver ?p - place) (at-truck ?t - truck ?p - place)
+                   (road ?a ?b - place) (driving ?d - driver ?t - truck))
+      (:action walk :parameters (?d - driver ?from ?to - place))
+      (:action board :parameters (?d - driver ?t - truck ?p - place)))
+    """
+)
+PLACES = ("p1", "p2", "p3", "p4")
+OBJECTS = (
+    TypedName("d", ("driver",)),
+    TypedName("t", ("truck",)),
+    *(TypedName(p, ("place",)) for p in PLACES),
+)
+ROADS = frozenset(
+    Atom("road", (a, b)) for a, b in [("p1", "p2"), ("p2", "p1"), ("p2", "p3"), ("p3", "p2")]
+) | {Atom("road", ("p3", "p4")), Atom("road", ("p4", "p3"))}
+
+
+def problem(init: frozenset[Atom]) -> Problem:
+    return Problem("p", "drivers", OBJECTS, init, Atom("driving", ("d", "t")))
+
+
+def history() -> tuple[list[Transition], frozenset[Atom]]:
+    """The driver walked p1 -> p2 and back (walk is learned); boarding failed twice at p1,
+    where the truck is not (it stands at p4)."""
+    state = ROADS | {Atom("at-driver", ("d", "p1")), Atom("at-truck", ("t", "p4"))}
+    world = Simulator(TRUTH, problem(state))
+    steps = [
+        GroundAction("walk", ("d", "p1", "p2")),
+        GroundAction("walk", ("d", "p2", "p1")),
+        GroundAction("board", ("d", "t", "p1")),
+        GroundAction("board", ("d", "t", "p2")),
+    ]
+    transitions = []
+    for step in steps:
+        after = world.apply(state, step) if world.is_applicable(state, step) else state
+        transitions.append(Transition(step, Snapshot(state), Snapshot(after)))
+        state = after
+    return transitions, state
+
+
+def context(transitions: list[Transition], state: frozenset[Atom]) -> SamplingContext:
+    names = {"driver": ("d",), "truck": ("t",), "place": PLACES}
+    proposal = propose_semantics(SKELETON, transitions, names)
+    belief = Belief.empty(SKELETON).update(proposal.actions)
+    return SamplingContext(
+        skeleton=SKELETON,
+        problem=problem(state),
+        belief=belief,
+        transitions=transitions,
+        proposal=proposal,
+        seed=0,
+        prospection=True,
+        planner_timeout_s=5.0,
+    )
+
+
+def test_the_explorer_walks_to_where_the_untried_action_may_work_and_tries_it() -> None:
+    transitions, state = history()
+    trajectory = explore(context(transitions, state), random.Random(0))
+    *way, last = trajectory.actions
+    assert last.name == "board" and last.args[:2] == ("d", "t")
+    assert way and all(step.name == "walk" for step in way)
+    # Executed in the real world, the way is possible and the untried action then works.
+    world = Simulator(TRUTH, problem(state))
+    for step in trajectory.actions:
+        assert world.is_applicable(state, step), step
+        state = world.apply(state, step)
+    assert Atom("driving", ("d", "t")) in state
+
+
+def test_reachable_atoms_are_what_the_learned_actions_can_make_true() -> None:
+    _, state = history()
+    walk_only = to_domain(SKELETON, {"walk": TRUTH.action("walk")})
+    reached = reachable_atoms(Simulator(walk_only, problem(state)), state, {"walk"})
+    assert {Atom("at-driver", ("d", p)) for p in PLACES} <= reached
+    assert Atom("driving", ("d", "t")) not in reached  # board is not learned
+
+
+def test_no_way_when_the_learned_actions_cannot_reach_the_facts() -> None:
+    _, state = history()
+    walk_only = to_domain(SKELETON, {"walk": TRUTH.action("walk")})
+    there = way_to(walk_only, problem(state), {"walk"}, frozenset({Atom("at-driver", ("d", "p4"))}))
+    assert there is not None and len(there) == 3
+    assert (
+        way_to(walk_only, problem(state), {"walk"}, frozenset({Atom("at-truck", ("t", "p1"))}))
+        is None
+    )
