@@ -31,7 +31,7 @@ class Goal:
 @dataclass(frozen=True)
 class Trajectory:
     actions: tuple[GroundAction, ...]
-    source: str  # "planner", "partial-plan", "explore", "validation"
+    source: str  # "planner", "partial-plan", "optimistic-plan", "explore", "validation"
     note: str = ""
 
 

@@ -9,7 +9,7 @@ import random
 from app.belief import Belief, to_domain
 from app.induction.evidence import Snapshot, Transition
 from app.induction.modules import SamplingContext
-from app.induction.symbolic.approach import reachable_atoms, way_to
+from app.induction.symbolic.approach import addable, way_to
 from app.induction.symbolic.sampler import explore
 from app.induction.symbolic.semantics import propose_semantics
 from app.pddl.model import Atom, GroundAction, Problem, TypedName
@@ -106,12 +106,40 @@ def test_the_explorer_walks_to_where_the_untried_action_may_work_and_tries_it() 
     assert Atom("driving", ("d", "t")) in state
 
 
-def test_reachable_atoms_are_what_the_learned_actions_can_make_true() -> None:
+def test_only_atoms_a_learned_action_adds_count_as_reachable() -> None:
     _, state = history()
     walk_only = to_domain(SKELETON, {"walk": TRUTH.action("walk")})
-    reached = reachable_atoms(Simulator(walk_only, problem(state)), state, {"walk"})
-    assert {Atom("at-driver", ("d", p)) for p in PLACES} <= reached
-    assert Atom("driving", ("d", "t")) not in reached  # board is not learned
+    can_add = addable(walk_only, {"walk"}, state)
+    assert can_add(("at-driver", ("d", "p4")))
+    assert not can_add(("driving", ("d", "t")))  # board is not learned
+    assert addable(TRUTH, {"walk", "board"}, state)(("driving", ("d", "t")))
+
+
+UNTYPED = parse_domain(
+    """
+    (define (domain untyped)
+      (:requirements :strips)
+      (:predicates (driver ?x) (place ?x) (at ?x ?y))
+      (:action walk :parameters (?d ?from ?to)
+        :precondition (and (driver ?d) (place ?to) (at ?d ?from))
+        :effect (and (not (at ?d ?from)) (at ?d ?to))))
+    """
+)
+
+
+def test_in_an_untyped_skeleton_static_one_place_preconditions_act_as_types() -> None:
+    state = frozenset(
+        {
+            Atom("driver", ("d",)),
+            Atom("place", ("p",)),
+            Atom("place", ("q",)),
+            Atom("at", ("d", "p")),
+        }
+        | {Atom("at", ("truck", "p"))}
+    )
+    can_add = addable(UNTYPED, {"walk"}, state)
+    assert can_add(("at", ("d", "q")))
+    assert not can_add(("at", ("truck", "q")))  # no learned action moves what is no driver
 
 
 def test_no_way_when_the_learned_actions_cannot_reach_the_facts() -> None:

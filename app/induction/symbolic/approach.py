@@ -11,34 +11,99 @@ Fast Downward.
 
 from __future__ import annotations
 
-from collections.abc import Collection
+import functools
+from collections.abc import Callable, Collection
 from dataclasses import replace
 
-from app.pddl.model import And, Atom, Domain, GroundAction, Problem
-from app.pddl.simulator import Simulator
+from app.pddl.model import (
+    Add,
+    And,
+    AndEffect,
+    Atom,
+    Delete,
+    Domain,
+    Effect,
+    ForallEffect,
+    Formula,
+    GroundAction,
+    Problem,
+    When,
+)
 from app.planner import plan
 
-RELAXED_LAYERS = 8  # how far (in relaxed steps) a fact may lie to count as reachable
 APPROACH_TIMEOUT_S = 3.0  # planner time for one way there
 APPROACH_MAX_STEPS = 16  # a longer way costs more than the untried action is worth
 
 
-def reachable_atoms(
-    simulator: Simulator, state: frozenset[Atom], known: Collection[str]
-) -> frozenset[Atom]:
-    """The atoms the learned actions can make true from ``state``, ignoring deletes (the
-    delete relaxation: an over-estimate, which only costs a planner call that fails)."""
-    reached = set(state)
-    for _ in range(RELAXED_LAYERS):
-        current = frozenset(reached)
-        new: set[Atom] = set()
-        for action in simulator.applicable(current):
-            if action.name in known:
-                new |= simulator.apply(current, action) - current
-        if not new:
-            break
-        reached |= new
-    return frozenset(reached)
+Key = tuple[str, tuple[str, ...]]  # an atom as (predicate, arguments)
+
+
+def addable(
+    likely: Domain, known: Collection[str], state: frozenset[Atom]
+) -> Callable[[Key], bool]:
+    """Whether some learned action could add an atom: one of its add effects has the atom's
+    predicate, and each object meets the action's static one-place preconditions on that
+    parameter (as ``(driver ?d)``: in an untyped skeleton, the types). A coarse
+    over-estimate, computed in no time where a relaxed reachability analysis can ground
+    millions of actions; the planner is the judge of the rest."""
+    learned = [a for a in likely.actions if a.name in known]
+    changed = {
+        atom.predicate for a in learned for atom in added_atoms(a.effect) + deleted_atoms(a.effect)
+    }
+    patterns: dict[str, list[tuple[tuple[str | None, frozenset[str]], ...]]] = {}
+    for action in learned:
+        params = {p.name for p in action.parameters}
+        tests: dict[str, set[str]] = {p: set() for p in params}
+        for part in _conjuncts(action.precondition):
+            if not isinstance(part, Atom) or part.predicate in changed:
+                continue
+            if len(part.args) == 1 and part.args[0] in params:
+                tests[part.args[0]].add(part.predicate)
+        for atom in added_atoms(action.effect):
+            # An argument is a parameter (with its tests), a quantified variable, or a constant.
+            patterns.setdefault(atom.predicate, []).append(
+                tuple(
+                    (None, frozenset(tests.get(a, ()))) if a.startswith("?") else (a, frozenset())
+                    for a in atom.args
+                )
+            )
+    true = {(a.predicate, a.args) for a in state}
+
+    def can_add(key: Key) -> bool:
+        predicate, args = key
+        for pattern in patterns.get(predicate, ()):
+            if len(pattern) == len(args) and all(
+                obj == const if const is not None else all((t, (obj,)) in true for t in needs)
+                for obj, (const, needs) in zip(args, pattern, strict=True)
+            ):
+                return True
+        return False
+
+    return can_add
+
+
+def _conjuncts(formula: Formula) -> tuple[Formula, ...]:
+    return formula.parts if isinstance(formula, And) else (formula,)
+
+
+def deleted_atoms(effect: Effect) -> list[Atom]:
+    if isinstance(effect, Delete):
+        return [effect.atom]
+    if isinstance(effect, AndEffect):
+        return [a for part in effect.parts for a in deleted_atoms(part)]
+    if isinstance(effect, When | ForallEffect):
+        return deleted_atoms(effect.effect)
+    return []
+
+
+def added_atoms(effect: Effect) -> list[Atom]:
+    if isinstance(effect, Add):
+        return [effect.atom]
+    if isinstance(effect, AndEffect):
+        return [a for part in effect.parts for a in added_atoms(part)]
+    if isinstance(effect, When | ForallEffect):
+        return added_atoms(effect.effect)
+    return []
 
 
 def way_to(
@@ -51,6 +116,14 @@ def way_to(
     """A plan, by the learned actions as the believed domain has them, from the problem's
     init (the current state) to a state where every atom of ``goal`` holds; None when the
     planner finds none (or only a longer one than worth walking)."""
+    return _way_to(likely, problem, frozenset(known), goal, timeout_s)
+
+
+@functools.lru_cache(maxsize=256)
+def _way_to(
+    likely: Domain, problem: Problem, known: frozenset[str], goal: frozenset[Atom], timeout_s: float
+) -> tuple[GroundAction, ...] | None:
+    # Cached: while the explorer stays blocked, it asks the same question again and again.
     domain = replace(likely, actions=tuple(a for a in likely.actions if a.name in known))
     task = replace(problem, goal=And(tuple(sorted(goal, key=str))))
     result = plan(domain, task, timeout_s=timeout_s, partial=False)

@@ -17,14 +17,16 @@ import itertools
 import math
 import random
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
 from operator import itemgetter
 
 from app.belief import to_domain
 from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import Literal, candidate_literals, false_before
 from app.induction.modules import SamplingContext, Trajectory
-from app.induction.symbolic.approach import reachable_atoms, way_to
+from app.induction.symbolic.approach import addable, way_to
+from app.induction.symbolic.optimism import plan_optimistically
 from app.induction.symbolic.semantics import ActionHypothesis
 from app.pddl.grounding import Grounder, ObjectTable
 from app.pddl.model import (
@@ -51,6 +53,8 @@ class SymbolicSampler:
     def sample(self, context: SamplingContext) -> Trajectory:
         rng = random.Random(context.seed)
         planned = plan_with_belief(context, rng) if context.plan_first else None
+        if planned is None and context.plan_first:
+            planned = plan_optimistically(context)
         if planned is not None:
             return planned
         return explore(context, rng)
@@ -107,15 +111,20 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     # that covers ground meets the situations an effect depends on sooner than a random one).
     seen = {s.true_atoms for t in context.transitions for s in (t.before, t.after)}
 
+    # Compiled once per call: the evidence they read does not change while the walk is built.
+    schemas = _schemas(context, hypotheses)
+
     def novel(action: GroundAction) -> bool:
         return simulator.is_applicable(state, action) and simulator.apply(state, action) not in seen
 
     for _ in range(context.horizon):
-        best = _best_action(context, hypotheses, groundings, state, failed_here, chosen, rng, novel)
+        best = _best_action(
+            context, hypotheses, groundings, state, failed_here, chosen, rng, novel, schemas
+        )
         if not chosen and (best is None or best[2] < TIER_UNKNOWN):
             # No untried action is worth trying here: plan a way to where one may work.
             way = _approach_untried(
-                context, hypotheses, groundings, state, likely, simulator, failed_here
+                context, hypotheses, groundings, state, likely, simulator, failed_here, schemas
             )
             if way:
                 return Trajectory(way, "explore", f"to where {way[-1]} may work")
@@ -125,7 +134,11 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
         if not chosen and predictable and not novel(action):
             # Nothing to learn next door: walk (by what is known) to the nearest state never
             # seen, where an effect may show that no state seen so far could.
-            path = _path_to_novelty(simulator, state, seen, _known(hypotheses))
+            known = _known(hypotheses)
+            # Only the learned actions: an untried one is believed applicable everywhere,
+            # and grounding it in every state costs millions of matches in a large task.
+            learned = replace(likely, actions=tuple(a for a in likely.actions if a.name in known))
+            path = _path_to_novelty(Simulator(learned, context.problem), state, seen, known)
             if path:
                 return Trajectory(path, "explore", "to the nearest state never seen")
         chosen.append(action)
@@ -148,6 +161,7 @@ def _approach_untried(
     likely: Domain,
     simulator: Simulator,
     failed_here: _Failures,
+    schemas: Mapping[str, _Schema],
 ) -> tuple[GroundAction, ...]:
     """The way (by learned actions) to a state where an action never seen to succeed may
     work, and that action: the grounding whose failures' clauses and likely literals the
@@ -156,19 +170,17 @@ def _approach_untried(
     untried = [a for a in context.skeleton.actions if a.name not in known]
     if not known or not untried:
         return ()
-    reachable = _state_keys(reachable_atoms(simulator, state, known))
+    can_add = addable(likely, known, state)
     keys = _state_keys(state)
     clash = _never_together(context.transitions)
-    failures = [t for t in context.transitions if not t.succeeded]
     table = ObjectTable(context.skeleton, context.problem)
     options: list[tuple[float, str, GroundAction, frozenset[Atom]]] = []
     for action in untried:
-        siblings = _sibling_literals(context.skeleton, action, hypotheses)
-        schema = _Schema(context.skeleton, action, None, failures, frozenset(), siblings)
+        schema = schemas[action.name]
         candidates = list(groundings.get(action.name, ()))
         candidates += [g for g in schema.beam(action, table, keys) if g not in candidates]
         for g in candidates:
-            found = schema.approach(g, keys, reachable, clash)
+            found = schema.approach(g, keys, can_add, clash)
             if found is not None:
                 options.append((found[0], str(g), g, found[1]))
     options.sort(key=lambda o: (-o[0], o[1]))
@@ -320,6 +332,24 @@ class _Failures:
         return sum(1 for g in self._by_action if g.name == name and self.here(state, g))
 
 
+def _schemas(
+    context: SamplingContext, hypotheses: dict[str, ActionHypothesis]
+) -> dict[str, _Schema]:
+    failures = [t for t in context.transitions if not t.succeeded]
+    recent = _recently_changed(context.transitions)
+    return {
+        action.name: _Schema(
+            context.skeleton,
+            action,
+            hypotheses.get(action.name),
+            failures,
+            recent,
+            _sibling_literals(context.skeleton, action, hypotheses),
+        )
+        for action in context.skeleton.actions
+    }
+
+
 def _best_action(
     context: SamplingContext,
     hypotheses: dict[str, ActionHypothesis],
@@ -329,18 +359,15 @@ def _best_action(
     chosen: list[GroundAction],
     rng: random.Random,
     novel: Callable[[GroundAction], bool] = lambda _: False,
+    schemas: Mapping[str, _Schema] | None = None,
 ) -> tuple[GroundAction, bool, int] | None:
     """The most informative action here, whether its outcome is predictable, and its tier."""
     best: tuple[tuple[int, float], float, GroundAction, bool] | None = None
-    failures = [t for t in context.transitions if not t.succeeded]
+    schemas = schemas or _schemas(context, hypotheses)
     keys = _state_keys(state)
-    recent = _recently_changed(context.transitions)
     table = ObjectTable(context.skeleton, context.problem)
     for action in context.skeleton.actions:
-        siblings = _sibling_literals(context.skeleton, action, hypotheses)
-        schema = _Schema(
-            context.skeleton, action, hypotheses.get(action.name), failures, recent, siblings
-        )
+        schema = schemas[action.name]
         candidates = list(groundings.get(action.name, ()))
         candidates += [g for g in schema.beam(action, table, keys) if g not in candidates]
         # An action that already failed twice here is likely blocked by something this
@@ -438,14 +465,15 @@ class _Schema:
         self,
         g: GroundAction,
         keys: set[_Key],
-        reachable: set[_Key],
+        can_add: Callable[[_Key], bool],
         clash: Callable[[_Key, _Key], bool] = lambda a, b: False,
     ) -> tuple[float, frozenset[Atom]] | None:
         """For an action never seen to succeed: the atoms to make true first so that ``g``
         may work, and the log-chance it then works, less a cost per atom. The atoms: each
         likely literal (named, lent), one literal per failure clause that holds nowhere
-        now, then each literal likely enough to be worth the way; all among the
-        ``reachable``, none that ``clash`` (never seen together) with one chosen before.
+        now, then each literal likely enough to be worth the way; all such as a learned
+        action can add (``can_add``), none that ``clash`` (never seen together) with one
+        chosen before.
         A literal true now that clashes with a chosen one counts as false then. None when
         nothing need change, or a needed atom is out of reach."""
         if self.known:
@@ -462,7 +490,7 @@ class _Schema:
             return (
                 self.compiled[i][1]
                 and not values[i]
-                and held[i] in reachable
+                and can_add(held[i])
                 and not any(clash(held[i], held[j]) for j in goal)
             )
 

@@ -1,0 +1,105 @@
+"""Optimistic planning: when the believed (most specific) domain has no plan, the plan on the
+most general domain the evidence allows goes toward the goal and tests what is in its way."""
+
+from __future__ import annotations
+
+import random
+
+from app.belief import Belief, to_domain
+from app.induction.evidence import Snapshot, Transition
+from app.induction.modules import SamplingContext
+from app.induction.symbolic.optimism import optimistic_domain, plan_optimistically
+from app.induction.symbolic.sampler import SymbolicSampler, plan_with_belief
+from app.induction.symbolic.semantics import propose_semantics
+from app.pddl.model import Atom, GroundAction, Or, Problem, TypedName
+from app.pddl.parser import parse_domain
+
+SKELETON = parse_domain(
+    """
+    (define (domain kitchen)
+      (:requirements :strips :typing)
+      (:types obj place)
+      (:predicates (at-agent ?p - place) (at ?o - obj ?p - place) (holding ?o - obj)
+                   (sliceable ?o - obj) (handempty))
+      (:action pickup :parameters (?o - obj ?p - place)))
+    """
+)
+OBJECTS = (
+    TypedName("apple", ("obj",)),
+    TypedName("mug", ("obj",)),
+    TypedName("table", ("place",)),
+    TypedName("counter", ("place",)),
+)
+INIT = frozenset(
+    {
+        Atom("at-agent", ("table",)),
+        Atom("at", ("apple", "table")),
+        Atom("at", ("mug", "table")),
+        Atom("sliceable", ("apple",)),
+        Atom("handempty", ()),
+    }
+)
+GOAL = Atom("holding", ("mug",))
+
+
+def picked_apple() -> Transition:
+    after = (INIT - {Atom("at", ("apple", "table")), Atom("handempty", ())}) | {
+        Atom("holding", ("apple",))
+    }
+    return Transition(GroundAction("pickup", ("apple", "table")), Snapshot(INIT), Snapshot(after))
+
+
+def failed(*args: str) -> Transition:
+    return Transition(GroundAction("pickup", args), Snapshot(INIT), Snapshot(INIT))
+
+
+def context(transitions: list[Transition]) -> SamplingContext:
+    names = {"obj": ("apple", "mug"), "place": ("table", "counter")}
+    proposal = propose_semantics(SKELETON, transitions, names)
+    return SamplingContext(
+        skeleton=SKELETON,
+        problem=Problem("p", "kitchen", OBJECTS, INIT, GOAL),
+        belief=Belief.empty(SKELETON).update(proposal.actions),
+        transitions=transitions,
+        proposal=proposal,
+        seed=0,
+        prospection=True,
+        planner_timeout_s=5.0,
+    )
+
+
+def test_one_success_leaves_a_spurious_precondition_that_blocks_the_believed_plan() -> None:
+    ctx = context([picked_apple()])
+    assert plan_with_belief(ctx, random.Random(0)) is None  # (sliceable ?o) was believed
+
+
+def test_the_optimistic_plan_tries_the_action_where_the_spurious_literal_is_false() -> None:
+    ctx = context([picked_apple()])
+    trajectory = plan_optimistically(ctx)
+    assert trajectory is not None and trajectory.source == "optimistic-plan"
+    assert trajectory.actions[-1].name == "pickup" and trajectory.actions[-1].args[0] == "mug"
+    # The sampler takes it when the believed domain has no plan.
+    assert SymbolicSampler().sample(ctx).source == "optimistic-plan"
+
+
+def test_a_failure_several_literals_explain_becomes_a_disjunction_the_plan_satisfies() -> None:
+    # Picking the mug up at the counter failed: the agent was not there, the mug was not
+    # there, and the mug is not sliceable. One of the three is needed.
+    history = [picked_apple(), failed("mug", "counter")]
+    ctx = context(history)
+    hypotheses = ctx.proposal.hypotheses if ctx.proposal else {}
+    likely = to_domain(SKELETON, ctx.belief.most_likely())
+    general = optimistic_domain(SKELETON, likely, hypotheses, history)
+    assert general is not None
+    precondition = general.action("pickup").precondition
+    assert any(isinstance(part, Or) for part in getattr(precondition, "parts", ()))
+    trajectory = plan_optimistically(ctx)
+    assert trajectory is not None
+    assert trajectory.actions == (GroundAction("pickup", ("mug", "table")),)
+
+
+def test_no_optimistic_plan_that_would_fail_as_an_earlier_one_did() -> None:
+    # The mug, not sliceable, failed to come up at the table where everything else held:
+    # (sliceable ?o) is proved needed, and no plan can get the mug.
+    history = [picked_apple(), failed("mug", "table")]
+    assert plan_optimistically(context(history)) is None
