@@ -86,24 +86,24 @@ def _conjuncts(formula: Formula) -> tuple[Formula, ...]:
     return formula.parts if isinstance(formula, And) else (formula,)
 
 
-def deleted_atoms(effect: Effect) -> list[Atom]:
-    if isinstance(effect, Delete):
-        return [effect.atom]
+def effect_leaves(effect: Effect, *, conditional: bool = True) -> list[Add | Delete]:
+    """The adds and deletes of an effect, through ``and`` (and, if ``conditional``, through
+    ``when`` and ``forall``)."""
+    if isinstance(effect, Add | Delete):
+        return [effect]
     if isinstance(effect, AndEffect):
-        return [a for part in effect.parts for a in deleted_atoms(part)]
-    if isinstance(effect, When | ForallEffect):
-        return deleted_atoms(effect.effect)
+        return [e for part in effect.parts for e in effect_leaves(part, conditional=conditional)]
+    if conditional and isinstance(effect, When | ForallEffect):
+        return effect_leaves(effect.effect)
     return []
 
 
 def added_atoms(effect: Effect) -> list[Atom]:
-    if isinstance(effect, Add):
-        return [effect.atom]
-    if isinstance(effect, AndEffect):
-        return [a for part in effect.parts for a in added_atoms(part)]
-    if isinstance(effect, When | ForallEffect):
-        return added_atoms(effect.effect)
-    return []
+    return [e.atom for e in effect_leaves(effect) if isinstance(e, Add)]
+
+
+def deleted_atoms(effect: Effect) -> list[Atom]:
+    return [e.atom for e in effect_leaves(effect) if isinstance(e, Delete)]
 
 
 def way_to(

@@ -25,7 +25,7 @@ from app.belief import to_domain
 from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import Literal, candidate_literals, false_before
 from app.induction.modules import SamplingContext, Trajectory
-from app.induction.symbolic.approach import addable, way_to
+from app.induction.symbolic.approach import addable, effect_leaves, way_to
 from app.induction.symbolic.optimism import plan_optimistically
 from app.induction.symbolic.semantics import ActionHypothesis
 from app.pddl.grounding import Grounder, ObjectTable
@@ -177,9 +177,7 @@ def _approach_untried(
     options: list[tuple[float, str, GroundAction, frozenset[Atom]]] = []
     for action in untried:
         schema = schemas[action.name]
-        candidates = list(groundings.get(action.name, ()))
-        candidates += [g for g in schema.beam(action, table, keys) if g not in candidates]
-        for g in candidates:
+        for g in _candidates(schema, action, groundings, table, keys):
             found = schema.approach(g, keys, can_add, clash)
             if found is not None:
                 options.append((found[0], str(g), g, found[1]))
@@ -350,6 +348,18 @@ def _schemas(
     }
 
 
+def _candidates(
+    schema: _Schema,
+    action: Action,
+    groundings: dict[str, list[GroundAction]],
+    table: ObjectTable,
+    keys: set[_Key],
+) -> list[GroundAction]:
+    """The sampled groundings of the action, and those the beam builds as most satisfied."""
+    candidates = list(groundings.get(action.name, ()))
+    return candidates + [g for g in schema.beam(action, table, keys) if g not in candidates]
+
+
 def _best_action(
     context: SamplingContext,
     hypotheses: dict[str, ActionHypothesis],
@@ -368,8 +378,7 @@ def _best_action(
     table = ObjectTable(context.skeleton, context.problem)
     for action in context.skeleton.actions:
         schema = schemas[action.name]
-        candidates = list(groundings.get(action.name, ()))
-        candidates += [g for g in schema.beam(action, table, keys) if g not in candidates]
+        candidates = _candidates(schema, action, groundings, table, keys)
         # An action that already failed twice here is likely blocked by something this
         # state lacks: first change the state with what is known.
         blocked = failed_here.of_schema_here(state, action.name) >= 2
@@ -692,17 +701,9 @@ def _sibling_literals(
 def _consumed(effects: Sequence[Effect]) -> tuple[frozenset[Atom], frozenset[str]]:
     """The atoms an effect deletes unconditionally, and the predicates of those it deletes
     and adds over other arguments (a fact that moves)."""
-    flat: list[Effect] = list(effects)
-    deleted: set[Atom] = set()
-    added: set[Atom] = set()
-    while flat:
-        e = flat.pop()
-        if isinstance(e, AndEffect):
-            flat.extend(e.parts)
-        elif isinstance(e, Delete):
-            deleted.add(e.atom)
-        elif isinstance(e, Add):
-            added.add(e.atom)
+    leaves = effect_leaves(AndEffect(tuple(effects)), conditional=False)
+    deleted = {e.atom for e in leaves if isinstance(e, Delete)}
+    added = {e.atom for e in leaves if isinstance(e, Add)}
     moved = {a.predicate for a in deleted} & {a.predicate for a in added - deleted}
     return frozenset(deleted), frozenset(moved)
 
