@@ -79,7 +79,7 @@ def main() -> None:
     write(rows, args.out)
 
 
-def write(rows: list[dict[str, Any]], name: str = "env-overcooked.md") -> None:
+def write(rows: list[dict[str, Any]], out_name: str = "env-overcooked.md") -> None:
     commit = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
     ).stdout.strip()
@@ -108,7 +108,7 @@ def write(rows: list[dict[str, Any]], name: str = "env-overcooked.md") -> None:
             f"| {r['setting']} | {r['seed']} | {r['status']} | {100 * (r['f1'] or 0):.1f} | "
             f"{100 * r['win']:.0f} | {r['nes']} | {r['nr']} |"
         )
-    out = ROOT / "bench" / "results" / name
+    out = ROOT / "bench" / "results" / out_name
     out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
