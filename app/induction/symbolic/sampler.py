@@ -448,7 +448,6 @@ class _Schema:
             else _prior(lit, len(literals), len(action.parameters), action)
             for lit in literals
         ]
-        self.literals = literals
         self.prior = prior
         self.absent = [math.log1p(-p) for p in prior]
         position = {lit: i for i, lit in enumerate(literals)}
