@@ -244,7 +244,8 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
         plan_first=plan_first,
     )
     trajectory = world.sampler.sample(context)
-    if context.plan_first and trajectory.source == "explore":
+    if context.plan_first and trajectory.source in ("explore", "optimistic-plan"):
+        # The believed domain had no plan: not worth asking again until the model changes.
         state = state.evolve(failed_model=model_key(state))
     record: Record = {"source": trajectory.source, "actions": [str(a) for a in trajectory.actions]}
     if trajectory.actions:

@@ -20,10 +20,16 @@ from dataclasses import replace
 
 from app.belief import to_domain
 from app.induction.evidence import Transition, may_be_silent_success
-from app.induction.lifting import Literal, binding, false_before, literal_value
+from app.induction.lifting import (
+    Literal,
+    binding,
+    candidate_literals,
+    false_before,
+    literal_value,
+)
 from app.induction.modules import SamplingContext, Trajectory
-from app.induction.symbolic.semantics import ActionHypothesis
-from app.pddl.model import Action, And, Domain, Formula, GroundAction, Or, Problem
+from app.induction.symbolic.semantics import ActionHypothesis, Capabilities
+from app.pddl.model import Action, And, Atom, Domain, Formula, GroundAction, Or, Problem
 from app.pddl.simulator import Simulator
 from app.planner import plan
 
@@ -43,12 +49,14 @@ def optimistic_domain(
     None when it is the believed domain itself (nothing to be optimistic about)."""
     actions: dict[str, Action] = {}
     relaxed = False
+    disjunctive = Capabilities.of(skeleton).disjunctive
     for action in skeleton.actions:
         h = hypotheses.get(action.name)
         if h is None or not h.known:
             continue
         believed = likely.action(action.name)
-        general, changed = _most_general(believed, h, _clauses(action, h, transitions))
+        clauses = _clauses(action, h.kept, transitions)
+        general, changed = _most_general(believed, h, clauses, disjunctive)
         actions[action.name] = general
         relaxed = relaxed or changed
     if not relaxed:
@@ -58,25 +66,30 @@ def optimistic_domain(
 
 
 def _clauses(
-    action: Action, h: ActionHypothesis, transitions: Sequence[Transition]
+    action: Action, literals: Sequence[Literal], transitions: Sequence[Transition]
 ) -> list[list[Literal]]:
-    """For each certain failure of the action, the kept literals false then (one of them
-    was needed: the kept literals include every true precondition)."""
+    """For each certain failure of the action, the ``literals`` false then (one of them was
+    needed, if they include every true precondition)."""
     out = []
     for t in transitions:
         if t.succeeded or t.action.name != action.name or may_be_silent_success(t):
             continue
-        clause = false_before(action, h.kept, t)
+        clause = false_before(action, literals, t)
         if clause:
             out.append(clause)
     return out
 
 
 def _most_general(
-    believed: Action, h: ActionHypothesis, clauses: list[list[Literal]]
+    believed: Action, h: ActionHypothesis, clauses: list[list[Literal]], disjunctive: bool
 ) -> tuple[Action, bool]:
     kept = {str(lit.formula()): lit for lit in h.kept}
     required = set(h.confirmed) | {c[0] for c in clauses if len(c) == 1}
+    if disjunctive:
+        # Where preconditions may be disjunctions, a negative literal "proved" by a failure
+        # is often one half of an `or` whose other half the most specific hypothesis never
+        # kept: (or (not (openable ?r)) (opened ?r)). The plan may test the other half.
+        required = {lit for lit in required if lit.positive}
     parts = (
         believed.precondition.parts
         if isinstance(believed.precondition, And)
@@ -121,15 +134,39 @@ def informative(
     state = optimistic.initial_state
     for step in steps:
         if not believed.is_applicable(state, step):
+            if _failed_here(step, state, transitions):
+                return False
             action = skeleton.action(step.name)
-            h = hypotheses[step.name]
+            literals = _tested_literals(skeleton, action, hypotheses[step.name])
             b = binding(action, step)
             false_now = {
-                lit for lit in h.kept if literal_value(lit, b, state, frozenset()) is False
+                lit for lit in literals if literal_value(lit, b, state, frozenset()) is False
             }
-            return not any(set(c) <= false_now for c in _clauses(action, h, transitions))
+            clauses = _clauses(action, literals, transitions)
+            return not any(set(c) <= false_now for c in clauses)
         state = optimistic.apply(state, step)
     return True
+
+
+def _failed_here(
+    step: GroundAction, state: frozenset[Atom], transitions: Sequence[Transition]
+) -> bool:
+    """Whether the step already failed in a state that looked like this one (agreeing
+    wherever that view saw)."""
+    return any(
+        t.action == step and not t.succeeded and (state ^ t.before.true_atoms) <= t.before.hidden
+        for t in transitions
+    )
+
+
+def _tested_literals(skeleton: Domain, action: Action, h: ActionHypothesis) -> Sequence[Literal]:
+    """What a repeated failure is judged by: the kept literals, which hold every true
+    precondition of a conjunctive action; where preconditions may be disjunctions, every
+    candidate literal (a disjunct the hypothesis never kept may be what differs now)."""
+    caps = Capabilities.of(skeleton)
+    if not caps.disjunctive:
+        return h.kept
+    return candidate_literals(skeleton, action, negative=caps.negative, equality=caps.equality)
 
 
 def plan_optimistically(context: SamplingContext) -> Trajectory | None:
