@@ -103,3 +103,55 @@ def test_no_optimistic_plan_that_would_fail_as_an_earlier_one_did() -> None:
     # (sliceable ?o) is proved needed, and no plan can get the mug.
     history = [picked_apple(), failed("mug", "table")]
     assert plan_optimistically(context(history)) is None
+
+
+SHELVES = parse_domain(
+    """
+    (define (domain shelves)
+      (:requirements :strips :typing :negative-preconditions :disjunctive-preconditions)
+      (:types obj rec)
+      (:predicates (holding ?o - obj) (in ?o - obj ?r - rec) (openable ?r - rec)
+                   (opened ?r - rec))
+      (:action put :parameters (?o - obj ?r - rec)))
+    """
+)
+SHELF_OBJECTS = (
+    TypedName("apple", ("obj",)),
+    TypedName("table", ("rec",)),
+    TypedName("cabinet", ("rec",)),
+)
+
+
+def test_where_preconditions_may_be_disjunctions_a_proved_negative_literal_is_not_required() -> (
+    None
+):
+    # Put worked on the table (not openable) and failed on the closed cabinet: the only
+    # kept literal false then was (not (openable ?r)), half of (or (not (openable ?r))
+    # (opened ?r)), whose other half the most specific hypothesis never kept.
+    holding = frozenset({Atom("holding", ("apple",)), Atom("openable", ("cabinet",))})
+    on_table = (holding - {Atom("holding", ("apple",))}) | {Atom("in", ("apple", "table"))}
+    history = [
+        Transition(GroundAction("put", ("apple", "table")), Snapshot(holding), Snapshot(on_table)),
+        Transition(GroundAction("put", ("apple", "cabinet")), Snapshot(holding), Snapshot(holding)),
+    ]
+    proposal = propose_semantics(SHELVES, history, {"obj": ("apple",), "rec": ("table", "cabinet")})
+    h = proposal.hypotheses["put"]
+    assert any(not lit.positive and lit.atom.predicate == "openable" for lit in h.confirmed)
+    likely = to_domain(SHELVES, Belief.empty(SHELVES).update(proposal.actions).most_likely())
+    general = optimistic_domain(SHELVES, likely, proposal.hypotheses, history)
+    assert general is not None
+    assert "openable" not in str(general.action("put").precondition)
+    assert "openable" in str(likely.action("put").precondition)
+    # Its plan would put the apple in the closed cabinet again, where that already failed
+    # in a state that looked the same: not worth a step.
+    ctx = SamplingContext(
+        skeleton=SHELVES,
+        problem=Problem("p", "shelves", SHELF_OBJECTS, holding, Atom("in", ("apple", "cabinet"))),
+        belief=Belief.empty(SHELVES).update(proposal.actions),
+        transitions=history,
+        proposal=proposal,
+        seed=0,
+        prospection=True,
+        planner_timeout_s=5.0,
+    )
+    assert plan_optimistically(ctx) is None
