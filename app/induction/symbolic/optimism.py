@@ -83,6 +83,9 @@ def _clauses(
 def _most_general(
     believed: Action, h: ActionHypothesis, clauses: list[list[Literal]], disjunctive: bool
 ) -> tuple[Action, bool]:
+    """The believed action without its unconfirmed kept literals, with an ``or`` per failure
+    that several kept literals explain (as many as the variant cap allows); and whether
+    anything was dropped."""
     kept = {str(lit.formula()): lit for lit in h.kept}
     required = set(h.confirmed) | {c[0] for c in clauses if len(c) == 1}
     if disjunctive:
@@ -107,7 +110,11 @@ def _most_general(
         return believed, False
     variants = 1
     chosen = {str(f) for f in keep}
-    for clause in sorted({frozenset(c) for c in clauses if len(c) > 1}, key=len):
+    # Smallest first, ties by text: a set's order differs from one process to the next.
+    ordered = sorted(
+        {frozenset(c) for c in clauses if len(c) > 1}, key=lambda c: (len(c), sorted(map(str, c)))
+    )
+    for clause in ordered:
         if any(str(lit.formula()) in chosen for lit in clause):
             continue  # already implied by a literal kept
         if variants * len(clause) > MAX_VARIANTS:
@@ -126,10 +133,11 @@ def informative(
     hypotheses: Mapping[str, ActionHypothesis],
     transitions: Sequence[Transition],
 ) -> bool:
-    """Whether executing ``steps`` can teach something: at the first step the believed
-    domain rejects, the kept literals false are not those of an earlier failure of the
-    action (or more), for then it would fail as that one did. A plan the believed domain
-    accepts throughout is informative too (it reaches the goal)."""
+    """Whether executing ``steps`` can teach something: the first step the believed domain
+    rejects did not fail before in a state that looked the same, and the literals false
+    then (see :func:`_tested_literals`) are not all false at an earlier failure of the
+    action, for then it would fail as that one did. A plan the believed domain accepts
+    throughout is informative too (it reaches the goal)."""
     believed, optimistic = Simulator(likely, problem), Simulator(general, problem)
     state = optimistic.initial_state
     for step in steps:
