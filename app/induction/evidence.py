@@ -28,6 +28,10 @@ class Snapshot:
     def value(self, atom: Atom) -> bool | None:
         return None if atom in self.hidden else atom in self.true_atoms
 
+    def looks_like(self, state: frozenset[Atom]) -> bool:
+        """Whether ``state`` agrees with this view wherever it saw."""
+        return (state ^ self.true_atoms) <= self.hidden
+
     def to_json(self) -> dict[str, list[str]]:
         return {"true": sorted(map(str, self.true_atoms)), "hidden": sorted(map(str, self.hidden))}
 

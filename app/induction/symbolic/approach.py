@@ -15,6 +15,7 @@ import functools
 from collections.abc import Callable, Collection
 from dataclasses import replace
 
+from app.pddl.evaluation import conjuncts
 from app.pddl.model import (
     Add,
     And,
@@ -24,7 +25,6 @@ from app.pddl.model import (
     Domain,
     Effect,
     ForallEffect,
-    Formula,
     GroundAction,
     Problem,
     When,
@@ -46,7 +46,7 @@ def addable(
     parameter (as ``(driver ?d)``: in an untyped skeleton, the types). A coarse
     over-estimate, computed in no time where a relaxed reachability analysis can ground
     millions of actions; the planner is the judge of the rest."""
-    learned = [a for a in likely.actions if a.name in known]
+    learned = learned_only(likely, known).actions
     changed = {
         atom.predicate for a in learned for atom in added_atoms(a.effect) + deleted_atoms(a.effect)
     }
@@ -54,7 +54,7 @@ def addable(
     for action in learned:
         params = {p.name for p in action.parameters}
         tests: dict[str, set[str]] = {p: set() for p in params}
-        for part in _conjuncts(action.precondition):
+        for part in conjuncts(action.precondition):
             if not isinstance(part, Atom) or part.predicate in changed:
                 continue
             if len(part.args) == 1 and part.args[0] in params:
@@ -82,8 +82,10 @@ def addable(
     return can_add
 
 
-def _conjuncts(formula: Formula) -> tuple[Formula, ...]:
-    return formula.parts if isinstance(formula, And) else (formula,)
+def learned_only(domain: Domain, known: Collection[str]) -> Domain:
+    """The domain with only the learned actions: an untried one has no precondition, so it
+    is believed applicable everywhere (and grounding it everywhere is costly)."""
+    return replace(domain, actions=tuple(a for a in domain.actions if a.name in known))
 
 
 def effect_leaves(effect: Effect, *, conditional: bool = True) -> list[Add | Delete]:
@@ -124,7 +126,7 @@ def _way_to(
     likely: Domain, problem: Problem, known: frozenset[str], goal: frozenset[Atom], timeout_s: float
 ) -> tuple[GroundAction, ...] | None:
     # Cached: while the explorer stays blocked, it asks the same question again and again.
-    domain = replace(likely, actions=tuple(a for a in likely.actions if a.name in known))
+    domain = learned_only(likely, known)
     task = replace(problem, goal=And(tuple(sorted(goal, key=str))))
     result = plan(domain, task, timeout_s=timeout_s, partial=False)
     if result.plan is None or not result.plan.steps:

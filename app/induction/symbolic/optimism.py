@@ -162,8 +162,7 @@ def _failed_here(
     """Whether the step already failed in a state that looked like this one (agreeing
     wherever that view saw)."""
     return any(
-        t.action == step and not t.succeeded and (state ^ t.before.true_atoms) <= t.before.hidden
-        for t in transitions
+        t.action == step and not t.succeeded and t.before.looks_like(state) for t in transitions
     )
 
 

@@ -18,14 +18,13 @@ import math
 import random
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import replace
 from operator import itemgetter
 
 from app.belief import to_domain
 from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import Literal, candidate_literals, false_before
 from app.induction.modules import SamplingContext, Trajectory
-from app.induction.symbolic.approach import addable, effect_leaves, way_to
+from app.induction.symbolic.approach import addable, effect_leaves, learned_only, way_to
 from app.induction.symbolic.optimism import plan_optimistically
 from app.induction.symbolic.semantics import ActionHypothesis
 from app.pddl.grounding import Grounder, ObjectTable
@@ -137,7 +136,7 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
             known = _known(hypotheses)
             # Only the learned actions: an untried one is believed applicable everywhere,
             # and grounding it in every state costs millions of matches in a large task.
-            learned = replace(likely, actions=tuple(a for a in likely.actions if a.name in known))
+            learned = learned_only(likely, known)
             path = _path_to_novelty(Simulator(learned, context.problem), state, seen, known)
             if path:
                 return Trajectory(path, "explore", "to the nearest state never seen")
@@ -312,10 +311,7 @@ class _Failures:
 
     def here(self, state: frozenset[Atom], action: GroundAction) -> int:
         """How often ``action`` failed in a state that looked like ``state``."""
-        return sum(
-            (state ^ t.before.true_atoms) <= t.before.hidden
-            for t in self._by_action.get(action, ())
-        )
+        return sum(t.before.looks_like(state) for t in self._by_action.get(action, ()))
 
     def ruled_out(self, state: frozenset[Atom], action: GroundAction) -> bool:
         """Not worth trying again here: it failed in a state that looked like this one
