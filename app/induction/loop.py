@@ -42,7 +42,7 @@ from app.pddl.grounding import universe
 from app.pddl.model import TRUE, Atom, Domain, GroundAction, Problem
 from app.pddl.simulator import Simulator, SimulatorError
 from app.pddl.writer import write_action
-from app.planner import plan
+from app.planner import PlannerStatus, plan
 
 MAX_STUCK = 2
 
@@ -239,7 +239,7 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
         proposal=proposal_of(state, world),
         seed=_rng(state, 1).randrange(2**31),
         prospection=state.config.prospection,
-        planner_timeout_s=state.config.planner_timeout_s,
+        planner_timeout_s=state.planner_limit_s,
         horizon=state.config.horizon,
         plan_first=plan_first,
     )
@@ -459,15 +459,36 @@ def _validate(state: LoopState, world: World) -> tuple[LoopState, Record]:
         return state.evolve(phase=Phase.SAMPLE), {"planner": "skipped: same task as last failure"}
     rng = _rng(state, 2)
     domain = to_domain(world.skeleton, state.belief.sample(rng))
-    result = plan(
-        domain, planning_problem(state), timeout_s=state.config.planner_timeout_s, partial=False
+    limit = state.planner_limit_s
+    result = plan(domain, planning_problem(state), timeout_s=limit, partial=False)
+    record: Record = {
+        "planner": str(result.status),
+        "time_s": round(result.time_s, 3),
+        "limit_s": limit,
+    }
+    timeouts = state.planner_timeouts + (result.status is PlannerStatus.TIMEOUT)
+    restart = (
+        result.status is PlannerStatus.UNSOLVABLE
+        and bool(state.since_reset)
+        and not world.env.reset_free
     )
-    record: Record = {"planner": str(result.status), "time_s": round(result.time_s, 3)}
+    if restart:
+        # Exploring may have used up what the goal needs (sandwiches eaten, tiles painted,
+        # a box in a corner): the goal may still be reachable from the initial state.
+        assert state.problem is not None
+        result = plan(domain, state.problem, timeout_s=limit, partial=False)
+        timeouts += result.status is PlannerStatus.TIMEOUT
+        record["from_initial_state"] = str(result.status)
+        record["time_s"] = round(record["time_s"] + result.time_s, 3)
     if result.solved and result.plan is not None and result.plan.steps:
         record["plan"] = [str(a) for a in result.plan.steps]
         trajectory = Trajectory(tuple(result.plan.steps), "validation")
-        return state.evolve(phase=Phase.EXECUTE, trajectory=trajectory, validating=True), record
-    return state.evolve(phase=Phase.SAMPLE, failed_model=key), record
+        if restart:
+            state = _reset(state, world).evolve(stuck=state.stuck)
+        return state.evolve(
+            phase=Phase.EXECUTE, trajectory=trajectory, validating=True, planner_timeouts=0
+        ), record
+    return state.evolve(phase=Phase.SAMPLE, failed_model=key, planner_timeouts=timeouts), record
 
 
 def _done(state: LoopState, world: World) -> tuple[LoopState, Record]:

@@ -18,6 +18,8 @@ from app.pddl.model import Atom, Domain, GroundAction, Problem
 from app.pddl.parser import parse_formula, parse_problem
 from app.pddl.writer import formula, write_problem
 
+MIN_PLANNER_LIMIT_S = 2.0  # Fast Downward's own floor (its translator needs that much)
+
 
 class Phase(StrEnum):
     INIT = "init"
@@ -98,6 +100,7 @@ class LoopState:
     nes: int = 0
     nr: int = 0
     stuck: int = 0  # consecutive samples that found nothing to do
+    planner_timeouts: int = 0  # validations timed out since one last found a plan
     solution: tuple[GroundAction, ...] | None = None  # the actions that first reached the goal
     goal_nes: int | None = None  # NES when the goal was first reached
     wall_s: float = 0.0
@@ -109,6 +112,16 @@ class LoopState:
     @property
     def finished(self) -> bool:
         return self.phase is Phase.DONE
+
+    @property
+    def planner_limit_s(self) -> float:
+        """The planner's time limit now: W, halved after each validation that timed out
+        since the planner last found a plan, down to MIN_PLANNER_LIMIT_S. While the model is
+        still wrong, a sampled domain is often unsolvable without the planner being able to
+        prove it (parking spent its whole wall budget in six 30 s calls); once a plan is
+        found the full W is given again."""
+        halved = self.config.planner_timeout_s / 2**self.planner_timeouts
+        return min(self.config.planner_timeout_s, max(MIN_PLANNER_LIMIT_S, halved))
 
     @property
     def transitions_since_reset(self) -> tuple[Transition, ...]:
@@ -141,6 +154,7 @@ class LoopState:
             "nes": self.nes,
             "nr": self.nr,
             "stuck": self.stuck,
+            "planner_timeouts": self.planner_timeouts,
             "solution": [str(a) for a in self.solution] if self.solution is not None else None,
             "goal_nes": self.goal_nes,
             "wall_s": self.wall_s,
@@ -189,6 +203,7 @@ class LoopState:
             nes=data["nes"],
             nr=data["nr"],
             stuck=data["stuck"],
+            planner_timeouts=data.get("planner_timeouts", 0),
             solution=tuple(map(ground_action, data["solution"]))
             if data.get("solution") is not None
             else None,

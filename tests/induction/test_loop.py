@@ -12,6 +12,7 @@ import pytest
 from app.envs.base import Environment, GroundTruth, Observation, OracleGoal, StepResult
 from app.envs.pddl_env import PddlEnvironment
 from app.induction.backends import build_world
+from app.induction.evidence import Snapshot, Transition
 from app.induction.loop import advance, replay_environment, run, start
 from app.induction.runner import induce, summarise
 from app.induction.state import LoopConfig, LoopState, Phase, Status
@@ -217,3 +218,90 @@ def test_the_stepwise_check_is_off_by_default_and_on_by_option() -> None:
 
     assert not surprised(LoopConfig(seed=0, hard_evidence=False, max_steps=150))
     assert surprised(LoopConfig(seed=0, hard_evidence=False, max_steps=150, stepwise_check=True))
+
+
+# Pigeonhole: twelve pigeons, eleven holes. Solvable under the delete relaxation and not ruled out
+# by Fast Downward's mutexes, so the planner can only time out on it, on any machine.
+_PIGEONS_DOMAIN = """(define (domain pigeons) (:requirements :strips)
+ (:predicates (pigeon ?p) (hole ?h) (free ?h) (loose ?p) (placed ?p))
+ (:action place :parameters (?p ?h)
+  :precondition (and (pigeon ?p) (hole ?h) (free ?h) (loose ?p))
+  :effect (and (placed ?p) (not (free ?h)) (not (loose ?p)))))"""
+
+
+def _pigeons_problem(holes: int) -> str:
+    pigeons = [f"p{i}" for i in range(holes + 1)]
+    hole_names = [f"h{i}" for i in range(holes)]
+    init = [f"(pigeon {p}) (loose {p})" for p in pigeons]
+    init += [f"(hole {h}) (free {h})" for h in hole_names]
+    goal = " ".join(f"(placed {p})" for p in pigeons)
+    return (
+        f"(define (problem pp) (:domain pigeons) (:objects {' '.join(pigeons + hole_names)})"
+        f" (:init {' '.join(init)}) (:goal (and {goal})))"
+    )
+
+
+def test_a_validation_that_timed_out_halves_the_next_planner_limit() -> None:
+    env = PddlEnvironment.from_text(_PIGEONS_DOMAIN, _pigeons_problem(11))
+    config = LoopConfig(seed=0, planner_timeout_s=4.0)
+    world = build_world(env, config)
+    state, _ = advance(start(config), world)
+    truth = {a.name: a for a in env.ground_truth().domain.actions}
+    belief = state.belief
+    assert belief is not None
+    for _ in range(10):  # certain: every sample is the true domain
+        belief = belief.update(truth)
+    assert not belief.uncertain_nodes(0.0, 1.0)
+    state = state.evolve(phase=Phase.VALIDATE, belief=belief)
+    assert state.planner_limit_s == 4.0
+
+    after, record = advance(state, world)
+    assert record["planner"] == "timeout" and record["limit_s"] == 4.0
+    assert after.planner_timeouts == 1 and after.planner_limit_s == 2.0
+    # Never below Fast Downward's floor, and kept across a save and restore.
+    floor = after.evolve(planner_timeouts=5)
+    restored = LoopState.from_json(json.loads(json.dumps(floor.to_json())), env.skeleton())
+    assert restored.planner_timeouts == 5 and restored.planner_limit_s == 2.0
+    # A record from before the counter existed restores with none counted.
+    older = {k: v for k, v in floor.to_json().items() if k != "planner_timeouts"}
+    assert LoopState.from_json(older, env.skeleton()).planner_limit_s == 4.0
+
+
+_COOKIE_DOMAIN = """(define (domain cookie) (:requirements :strips)
+ (:predicates (have ?c) (eaten ?c) (shown ?c))
+ (:action eat :parameters (?c) :precondition (have ?c)
+  :effect (and (eaten ?c) (not (have ?c))))
+ (:action show :parameters (?c) :precondition (have ?c) :effect (shown ?c)))"""
+_COOKIE_PROBLEM = """(define (problem one) (:domain cookie) (:objects c)
+ (:init (have c)) (:goal (shown c)))"""
+
+
+def test_a_goal_out_of_reach_from_here_is_planned_from_the_initial_state() -> None:
+    """Exploring ate the cookie: the goal is unreachable from the current state, not from
+    the initial one, so validation resets and plans from there."""
+    env = PddlEnvironment.from_text(_COOKIE_DOMAIN, _COOKIE_PROBLEM)
+    config = LoopConfig(seed=0)
+    world = build_world(env, config)
+    state, _ = advance(start(config), world)
+    belief = state.belief
+    assert belief is not None and state.current is not None
+    for _ in range(10):
+        belief = belief.update({a.name: a for a in env.ground_truth().domain.actions})
+    eat = GroundAction("eat", ("c",))
+    after = Snapshot.of(env.step(eat).observation)
+    state = state.evolve(
+        phase=Phase.VALIDATE,
+        belief=belief,
+        transitions=(Transition(eat, state.current, after),),
+        since_reset=(eat,),
+        current=after,
+        estimate=after.true_atoms,
+        nes=1,
+    )
+
+    validated, record = advance(state, world)
+    assert record["planner"] == "unsolvable" and record["from_initial_state"] == "solved"
+    assert validated.nr == 1 and validated.since_reset == ()
+    assert validated.trajectory is not None
+    assert validated.trajectory.actions == (GroundAction("show", ("c",)),)
+    assert run(validated, world).status is Status.SUCCEEDED
