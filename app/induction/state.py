@@ -120,7 +120,7 @@ class LoopState:
         still wrong, a sampled domain is often unsolvable without the planner being able to
         prove it (parking spent its whole wall budget in six 30 s calls); once a plan is
         found the full W is given again."""
-        halved = self.config.planner_timeout_s / 2**self.planner_timeouts
+        halved = self.config.planner_timeout_s * 0.5**self.planner_timeouts
         return min(self.config.planner_timeout_s, max(MIN_PLANNER_LIMIT_S, halved))
 
     @property
