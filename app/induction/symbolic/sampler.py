@@ -452,6 +452,9 @@ class _Schema:
             if self.known
             else [([position[lit] for lit in c], i >= len(hard)) for i, c in enumerate(clauses)]
         )
+        self.clause_sets = [(frozenset(m), is_soft) for m, is_soft in self.clause_index]
+        self.total_absent = sum(self.absent)
+        self.reader = _TrueLiterals(action, literals, self.compiled)
         posterior = list(prior)
         for members, is_soft in self.clause_index:
             satisfied = _clause_chance(sum(self.absent[i] for i in members), is_soft)
@@ -582,12 +585,13 @@ class _Schema:
         args = g.args
         repeated = 0.0 if len(set(args)) == len(args) else REPEATED_PENALTY
         if not self.known:
-            values = [(key(args) in keys) == positive for key, positive in self.compiled]
             # log P(success) up to a constant, literals independent a priori: no false
             # literal is a precondition, and each failure's clause keeps one true literal.
-            logp = sum(a for a, v in zip(self.absent, values, strict=True) if not v)
-            for members, is_soft in self.clause_index:
-                alive = sum(self.absent[i] for i in members if values[i])
+            # Summed over the few true literals (sorted: the same pattern, the same sum).
+            true = sorted(self.reader.true_in(args, keys))
+            logp = self.total_absent - sum(self.absent[i] for i in true)
+            for members, is_soft in self.clause_sets:
+                alive = sum(self.absent[i] for i in true if i in members)
                 if alive == 0.0 and not is_soft:
                     return None  # every literal false at an earlier failure is still false
                 logp += math.log(_clause_chance(alive, is_soft))
@@ -772,6 +776,66 @@ def _equality_key(spec: tuple[int | str, ...]) -> Callable[[tuple[str, ...]], _K
         return _SAME if left == right else _DIFFERENT
 
     return key
+
+
+class _TrueLiterals:
+    """Which of an action's positive literals hold for a grounding, found from the state's
+    atoms about the grounding's objects rather than by testing every literal: an untried
+    action has hundreds of candidate literals (alfred: a second per exploration step spent
+    building their keys), of which a grounding makes a few dozen true."""
+
+    def __init__(
+        self, action: Action, literals: Sequence[Literal], compiled: list[_Compiled]
+    ) -> None:
+        index = {p.name: i for i, p in enumerate(action.parameters)}
+        self.at: dict[tuple[str, tuple[int | str, ...]], int] = {}
+        self.ground: list[tuple[int, _Key]] = []  # literals over constants only
+        self.exact = all(lit.positive and not lit.equality for lit in literals)
+        self.compiled = compiled
+        for i, lit in enumerate(literals):
+            spec = tuple(index.get(a, a) for a in lit.atom.args)
+            if any(isinstance(x, int) for x in spec):
+                self.at.setdefault((lit.atom.predicate, spec), i)
+            else:
+                self.ground.append((i, (lit.atom.predicate, lit.atom.args)))
+
+    def true_in(self, args: tuple[str, ...], keys: set[_Key]) -> set[int]:
+        if not self.exact:  # negative or equality literals: test each
+            return {
+                i
+                for i, (key, positive) in enumerate(self.compiled)
+                if (key(args) in keys) == positive
+            }
+        found = {i for i, key in self.ground if key in keys}
+        where: dict[str, list[int | str]] = {}
+        for j, a in enumerate(args):
+            where.setdefault(a, []).append(j)
+        by_object = _by_object(keys)
+        for obj in where:
+            for predicate, atom_args in by_object.get(obj, ()):
+                options = [[*where.get(x, ()), x] for x in atom_args]
+                for spec in itertools.product(*options):
+                    i = self.at.get((predicate, spec))
+                    if i is not None:
+                        found.add(i)
+        return found
+
+
+_BY_OBJECT: dict[int, tuple[set[_Key], dict[str, list[_Key]]]] = {}
+
+
+def _by_object(keys: set[_Key]) -> dict[str, list[_Key]]:
+    """The state's atoms (as keys) about each object, computed once per state."""
+    cached = _BY_OBJECT.get(id(keys))
+    if cached is None or cached[0] is not keys:
+        index: dict[str, list[_Key]] = {}
+        for key in keys:
+            for obj in set(key[1]):
+                index.setdefault(obj, []).append(key)
+        _BY_OBJECT.clear()
+        cached = (keys, index)
+        _BY_OBJECT[id(keys)] = cached
+    return cached[1]
 
 
 def _state_keys(state: frozenset[Atom]) -> set[_Key]:
