@@ -7,7 +7,7 @@ import random
 from app.belief import Belief
 from app.induction.evidence import Snapshot, Transition
 from app.induction.modules import SamplingContext
-from app.induction.symbolic.sampler import _Failures, _Schema, _state_keys, explore
+from app.induction.symbolic.sampler import _Failures, _Schema, _state_keys, _undo_tries, explore
 from app.induction.symbolic.semantics import propose_semantics
 from app.pddl.model import Atom, GroundAction, Problem, TypedName
 from app.pddl.parser import parse_domain
@@ -140,3 +140,70 @@ def test_a_failure_seen_in_a_partial_view_is_not_retried_from_the_estimated_stat
     view = Snapshot(frozenset(), everything)
     again = explore(context([Transition(first, view, view)]), random.Random(0)).actions
     assert again and again[0] != first
+
+
+BLOCKS = parse_domain(
+    """
+    (define (domain blocks)
+      (:requirements :strips)
+      (:predicates (on ?x ?y) (ontable ?x) (clear ?x) (handempty) (holding ?x))
+      (:action unstack :parameters (?x ?y))
+      (:action stack :parameters (?x ?y)))
+    """
+)
+TOWER = frozenset(
+    {
+        Atom("on", ("a", "b")),
+        Atom("on", ("b", "c")),
+        Atom("ontable", ("c",)),
+        Atom("clear", ("a",)),
+        Atom("handempty", ()),
+    }
+)
+UNSTACKED = frozenset(
+    {
+        Atom("on", ("b", "c")),
+        Atom("ontable", ("c",)),
+        Atom("holding", ("a",)),
+        Atom("clear", ("b",)),
+    }
+)
+
+
+def blocks_context(transitions: list[Transition], state: frozenset[Atom]) -> SamplingContext:
+    names = ("a", "b", "c")
+    objects = tuple(TypedName(n, ("object",)) for n in names)
+    problem = Problem("p", "blocks", objects, state, Atom("on", ("c", "a")))
+    return SamplingContext(
+        skeleton=BLOCKS,
+        problem=problem,
+        belief=Belief.empty(BLOCKS),
+        transitions=transitions,
+        proposal=propose_semantics(BLOCKS, transitions, {"object": names}),
+        seed=0,
+        prospection=True,
+        planner_timeout_s=5.0,
+    )
+
+
+def test_right_after_an_action_works_its_untried_sibling_undoes_it() -> None:
+    unstack = GroundAction("unstack", ("a", "b"))
+    history = [Transition(unstack, Snapshot(TOWER), Snapshot(UNSTACKED))]
+    trajectory = explore(blocks_context(history, UNSTACKED), random.Random(0))
+    assert trajectory.actions[0] == GroundAction("stack", ("a", "b"))
+    # Tried so and failed (as up then down on the same cells would): no longer proposed,
+    # not even after the next unstack, of other blocks.
+    context = blocks_context(history, UNSTACKED)
+    hypotheses = context.proposal.hypotheses if context.proposal else {}
+    assert _undo_tries(context, hypotheses, []) == {"stack": GroundAction("stack", ("a", "b"))}
+    stack = GroundAction("stack", ("a", "b"))
+    unstack_bc = GroundAction("unstack", ("b", "c"))
+    held_b = frozenset({Atom("ontable", ("c",)), Atom("holding", ("b",)), Atom("clear", ("c",))})
+    later = [
+        *history,
+        Transition(stack, Snapshot(UNSTACKED), Snapshot(UNSTACKED)),
+        Transition(unstack_bc, Snapshot(UNSTACKED - {Atom("holding", ("a",))}), Snapshot(held_b)),
+    ]
+    context = blocks_context(later, held_b)
+    hypotheses = context.proposal.hypotheses if context.proposal else {}
+    assert _undo_tries(context, hypotheses, []) == {}

@@ -326,6 +326,44 @@ class _Failures:
         return sum(1 for g in self._by_action if g.name == name and self.here(state, g))
 
 
+UNDO_BONUS = 3.0  # log-odds for trying an untried action as the undoing of the last one
+
+
+def _undo_tries(
+    context: SamplingContext,
+    hypotheses: dict[str, ActionHypothesis],
+    chosen: Sequence[GroundAction],
+) -> dict[str, GroundAction]:
+    """Per untried action, the grounding that would undo the action just done: a learned
+    action's arguments, right after it worked, given to an untried action of the same
+    parameter types. Inverse pairs are common (unstack and stack, pick-up and put-down,
+    load and unload, board and disembark), and right after one works the other's
+    preconditions are what it just made true. A pair already tried so and failed is
+    alike in signature only (up then down on the same cells), and is not tried again."""
+    if chosen:
+        last: GroundAction | None = chosen[-1]  # a learned action the walk applied
+    elif context.transitions and context.transitions[-1].succeeded:
+        last = context.transitions[-1].action
+    else:
+        return {}
+    if last is None or not (last.name in hypotheses and hypotheses[last.name].known):
+        return {}
+    types = {a.name: tuple(p.types for p in a.parameters) for a in context.skeleton.actions}
+    refuted = {
+        (before.action.name, after.action.name)
+        for before, after in itertools.pairwise(context.transitions)
+        if before.succeeded and not after.succeeded and before.action.args == after.action.args
+    }
+    return {
+        name: GroundAction(name, last.args)
+        for name, signature in types.items()
+        if name != last.name
+        and signature == types.get(last.name)
+        and not (name in hypotheses and hypotheses[name].known)
+        and (last.name, name) not in refuted
+    }
+
+
 def _schemas(
     context: SamplingContext, hypotheses: dict[str, ActionHypothesis]
 ) -> dict[str, _Schema]:
@@ -372,9 +410,12 @@ def _best_action(
     schemas = schemas or _schemas(context, hypotheses)
     keys = _state_keys(state)
     table = ObjectTable(context.skeleton, context.problem)
+    undo = _undo_tries(context, hypotheses, chosen)
     for action in context.skeleton.actions:
         schema = schemas[action.name]
         candidates = _candidates(schema, action, groundings, table, keys)
+        if action.name in undo and undo[action.name] not in candidates:
+            candidates.append(undo[action.name])
         # An action that already failed twice here is likely blocked by something this
         # state lacks: first change the state with what is known.
         blocked = failed_here.of_schema_here(state, action.name) >= 2
@@ -387,6 +428,8 @@ def _best_action(
             score, predictable = scored
             if blocked and score[0] != TIER_KNOWN:
                 score = (TIER_BLOCKED, score[1])
+            elif score[0] == TIER_UNKNOWN and undo.get(action.name) == g:
+                score = (TIER_UNKNOWN, score[1] + UNDO_BONUS)
             elif score[0] == TIER_KNOWN and predictable and novel(g):
                 score = (TIER_KNOWN, score[1] + NOVELTY_BONUS)
             key = (score, rng.random(), g, predictable)
