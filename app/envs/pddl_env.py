@@ -33,7 +33,7 @@ from app.envs.base import (
 from app.envs.registry import register
 from app.envs.task_text import goal_to_text
 from app.pddl.grounding import ObjectTable, State
-from app.pddl.model import Atom, Domain, GroundAction, Problem, TypedName
+from app.pddl.model import OBJECT, Atom, Domain, GroundAction, Problem, TypedName
 from app.pddl.parser import parse_domain, parse_problem
 from app.pddl.simulator import Simulator, SimulatorError
 
@@ -95,7 +95,12 @@ def _visible_objects(domain: Domain, problem: Problem, table: ObjectTable) -> tu
     declared: dict[str, list[str]] = {name: [] for name in table.names}
     for obj in (*problem.objects, *domain.constants):
         declared[obj.name].extend(t for t in obj.types if t not in declared[obj.name])
-    return tuple(TypedName(name, tuple(types)) for name, types in declared.items())
+    # A constant the domain declared as a plain object and the problem as a tool is a tool
+    # (``object`` next to another type says nothing, and planners reject the ``either``).
+    return tuple(
+        TypedName(name, tuple(t for t in types if t != OBJECT) if len(types) > 1 else tuple(types))
+        for name, types in declared.items()
+    )
 
 
 def _check_options(observability: object, mask_fraction: object, seed: object) -> Observability:

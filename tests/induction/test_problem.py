@@ -102,3 +102,24 @@ def test_problem_init_runs_the_survey_and_maps_what_it_saw() -> None:
     assert Atom("inside", ("apple",)) in state.estimate  # hidden again, but remembered
     assert [t.action.name for t in state.transitions] == ["open-fridge", "close-fridge"]
     assert state.since_reset == env.survey()
+
+
+def test_an_undeclared_constant_keeps_the_type_the_problem_gives_it() -> None:
+    """Tyreworld's actions use ``wrench``, ``jack`` and ``pump`` without declaring them
+    (the parser declares them plain objects); the problem says they are tools. The inferred
+    problem must say so too, or fetch can never take the wrench (F1 0.29, no goal)."""
+    from app.planner import plan
+    from tests.conftest import BENCHMARKS
+
+    tyres = BENCHMARKS / "tyreworld"
+    env = PddlEnvironment.from_text(
+        (tyres / "domain.pddl").read_text(), (tyres / "p01.pddl").read_text()
+    )
+    observed = {o.name: o.types for o in env.reset(0).objects}
+    assert observed["wrench"] == ("tool",)
+    config = LoopConfig(seed=0)
+    state, _ = advance(start(config), build_world(env, config))
+    assert state.problem is not None
+    assert TypedName("wrench", ("tool",)) in state.problem.objects
+    # The planner accepts the inferred problem and, with the true actions, solves it.
+    assert plan(env.ground_truth().domain, state.problem, timeout_s=10).solved

@@ -56,11 +56,18 @@ def with_first_sight(
 
 class SymbolicProblemInit:
     def initial_problem(self, skeleton: Domain, observation: Observation, goal: Goal) -> Problem:
-        constants = {c.name for c in skeleton.constants}
+        # A constant stays out of the objects unless the observation types it more
+        # finely: IPC domains use constants they never declare (tyreworld's wrench), which
+        # the parser declares as plain objects, and the problem says the wrench is a tool.
+        constants = {c.name: set(c.types) for c in skeleton.constants}
         return Problem(
             name="inferred",
             domain_name=skeleton.name,
-            objects=tuple(o for o in observation.objects if o.name not in constants),
+            objects=tuple(
+                o
+                for o in observation.objects
+                if o.name not in constants or not set(o.types) <= constants[o.name]
+            ),
             init=observation.true_atoms,
             goal=goal.formula,
         )
