@@ -230,7 +230,9 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
         state = _rebuilt_from_observation(state)
     assert state.belief is not None
     # Once the goal was reached (exploring on after it), only learning is left to do.
-    plan_first = state.solution is None and model_key(state) != state.failed_model
+    key = model_key(state)
+    plan_first = state.solution is None and key != state.failed_model
+    optimistic = state.solution is None and key != state.optimism_tried
     context = SamplingContext(
         skeleton=world.skeleton,
         problem=planning_problem(state),
@@ -242,11 +244,17 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
         planner_timeout_s=state.planner_limit_s,
         horizon=state.config.horizon,
         plan_first=plan_first,
+        optimistic=optimistic,
     )
     trajectory = world.sampler.sample(context)
-    if context.plan_first and trajectory.source in ("explore", "optimistic-plan"):
-        # The believed domain had no plan: not worth asking again until the model changes.
-        state = state.evolve(failed_model=model_key(state))
+    if trajectory.source in ("explore", "optimistic-plan"):
+        # The believed domain had no plan, and optimism was tried: neither is worth asking
+        # again until the model changes (validation's planner failing on the believed
+        # domain leaves the optimistic plan still to try).
+        if plan_first:
+            state = state.evolve(failed_model=key)
+        if optimistic:
+            state = state.evolve(optimism_tried=key)
     record: Record = {"source": trajectory.source, "actions": [str(a) for a in trajectory.actions]}
     if trajectory.actions:
         return state.evolve(phase=Phase.EXECUTE, trajectory=trajectory, stuck=0), record

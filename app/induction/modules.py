@@ -63,6 +63,9 @@ class SamplingContext:
     planner_timeout_s: float
     horizon: int = 5
     plan_first: bool = True  # False when the planner just failed on this belief and state
+    # False once optimistic planning was tried on this belief and state (it may still be
+    # worth trying when validation's planner just failed on the believed domain)
+    optimistic: bool = True
 
 
 class ProblemInitializer(Protocol):

@@ -95,6 +95,7 @@ class LoopState:
     trajectory: Trajectory | None = None
     validating: bool = False
     failed_model: str = ""  # the most likely domain the planner last failed with
+    optimism_tried: str = ""  # the model optimistic planning was last tried on
     last_failure: Transition | None = None
     error: PredictedError | None = None
     nes: int = 0
@@ -147,6 +148,7 @@ class LoopState:
             "trajectory": _trajectory_json(self.trajectory),
             "validating": self.validating,
             "failed_model": self.failed_model,
+            "optimism_tried": self.optimism_tried,
             "last_failure": self.last_failure.to_json() if self.last_failure else None,
             "error": dict(self.error.__dict__, action=_text(self.error.action))
             if self.error
@@ -189,6 +191,7 @@ class LoopState:
             else None,
             validating=data["validating"],
             failed_model=data["failed_model"],
+            optimism_tried=data.get("optimism_tried", ""),
             last_failure=Transition.from_json(data["last_failure"])
             if data["last_failure"]
             else None,

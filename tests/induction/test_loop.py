@@ -305,3 +305,59 @@ def test_a_goal_out_of_reach_from_here_is_planned_from_the_initial_state() -> No
     assert validated.trajectory is not None
     assert validated.trajectory.actions == (GroundAction("show", ("c",)),)
     assert run(validated, world).status is Status.SUCCEEDED
+
+
+_KITCHEN_DOMAIN = """(define (domain kitchen) (:requirements :strips :typing)
+ (:types obj place)
+ (:predicates (at-agent ?p - place) (at ?o - obj ?p - place) (holding ?o - obj)
+              (sliceable ?o - obj) (handempty))
+ (:action pickup :parameters (?o - obj ?p - place)
+  :precondition (and (at-agent ?p) (at ?o ?p) (handempty))
+  :effect (and (holding ?o) (not (at ?o ?p)) (not (handempty))))
+ (:action drop :parameters (?o - obj ?p - place)
+  :precondition (and (at-agent ?p) (holding ?o))
+  :effect (and (at ?o ?p) (handempty) (not (holding ?o)))))"""
+_KITCHEN_PROBLEM = """(define (problem mug) (:domain kitchen)
+ (:objects apple mug - obj table - place)
+ (:init (at-agent table) (at apple table) (at mug table) (sliceable apple) (handempty))
+ (:goal (holding mug)))"""
+
+
+def test_validation_failing_on_the_believed_domain_leaves_the_optimistic_plan_to_try() -> None:
+    """One apple picked up and put down: the believed pickup needs (sliceable ?o), so the
+    believed domain has no plan for the mug. Validation's planner said so; the sampler
+    still plans optimistically (once per model), instead of only exploring."""
+    from app.induction.loop import model_key, proposal_of
+
+    env = PddlEnvironment.from_text(_KITCHEN_DOMAIN, _KITCHEN_PROBLEM)
+    config = LoopConfig(seed=0)
+    world = build_world(env, config)
+    state, _ = advance(start(config), world)
+    assert state.current is not None
+    transitions, current = [], state.current
+    for action in (
+        GroundAction("pickup", ("apple", "table")),
+        GroundAction("drop", ("apple", "table")),
+    ):
+        after = Snapshot.of(env.step(action).observation)
+        transitions.append(Transition(action, current, after))
+        current = after
+    state = state.evolve(
+        transitions=tuple(transitions),
+        since_reset=tuple(t.action for t in transitions),
+        current=current,
+        estimate=current.true_atoms,
+        nes=2,
+    )
+    belief = state.belief
+    assert belief is not None
+    state = state.evolve(belief=belief.update(proposal_of(state, world).actions))
+    state = state.evolve(failed_model=model_key(state))  # as validation leaves it
+
+    sampled, record = advance(state, world)
+    assert record["source"] == "optimistic-plan"
+    assert record["actions"] == ["(pickup mug table)"]
+    assert sampled.optimism_tried == model_key(state)
+    # Tried once on this model: the same model again is explored, not planned.
+    _, again = advance(state.evolve(optimism_tried=model_key(state)), world)
+    assert again["source"] == "explore"

@@ -52,7 +52,7 @@ class SymbolicSampler:
     def sample(self, context: SamplingContext) -> Trajectory:
         rng = random.Random(context.seed)
         planned = plan_with_belief(context, rng) if context.plan_first else None
-        if planned is None and context.plan_first:
+        if planned is None and context.optimistic:
             planned = plan_optimistically(context)
         if planned is not None:
             return planned
