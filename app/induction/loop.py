@@ -24,6 +24,7 @@ from app.envs.base import Environment, EnvironmentUnavailableError, OracleGoal
 from app.induction.evidence import Snapshot, Transition
 from app.induction.lifting import Literal
 from app.induction.modules import (
+    PLANNED,
     ErrorPredictor,
     GoalGenerator,
     ModuleError,
@@ -247,6 +248,9 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
         optimistic=optimistic,
     )
     trajectory = world.sampler.sample(context)
+    # Any planner call that ran out of time halves the next limit; a plan found restores W.
+    timeouts = 0 if trajectory.source in PLANNED else state.planner_timeouts
+    state = state.evolve(planner_timeouts=timeouts + trajectory.planner_timeouts)
     if trajectory.source in ("explore", "optimistic-plan"):
         # The believed domain had no plan, and optimism was tried: neither is worth asking
         # again until the model changes (validation's planner failing on the believed
@@ -256,6 +260,9 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
         if optimistic:
             state = state.evolve(optimism_tried=key)
     record: Record = {"source": trajectory.source, "actions": [str(a) for a in trajectory.actions]}
+    if trajectory.planner_timeouts:
+        record["planner_timeouts"] = trajectory.planner_timeouts
+        record["limit_s"] = context.planner_timeout_s
     if trajectory.actions:
         return state.evolve(phase=Phase.EXECUTE, trajectory=trajectory, stuck=0), record
     if state.stuck >= MAX_STUCK:

@@ -15,6 +15,7 @@ from app.envs.base import Observation, OracleGoal
 from app.induction.evidence import Snapshot, Transition
 from app.induction.symbolic.semantics import SemanticsProposal
 from app.pddl.model import Atom, Domain, Formula, GroundAction, Problem
+from app.planner.result import PlannerResult, PlannerStatus
 
 
 class ModuleError(Exception):
@@ -33,6 +34,24 @@ class Trajectory:
     actions: tuple[GroundAction, ...]
     source: str  # "planner", "partial-plan", "optimistic-plan", "explore", "validation"
     note: str = ""
+    planner_timeouts: int = 0  # planner calls made for it that ran out of time (not stored)
+
+
+# Sources whose plan the planner found on the believed domain: such a plan restores the
+# planner's full limit (an optimistic plan, on a more general domain, says nothing of how
+# hard the believed one is).
+PLANNED = ("planner", "partial-plan")
+
+
+@dataclass
+class PlannerTally:
+    """The planner calls a sampler made that timed out, for the loop's planner limit."""
+
+    timeouts: int = 0
+
+    def count(self, result: PlannerResult) -> PlannerResult:
+        self.timeouts += result.status is PlannerStatus.TIMEOUT
+        return result
 
 
 @dataclass(frozen=True)

@@ -101,7 +101,7 @@ class LoopState:
     nes: int = 0
     nr: int = 0
     stuck: int = 0  # consecutive samples that found nothing to do
-    planner_timeouts: int = 0  # validations timed out since one last found a plan
+    planner_timeouts: int = 0  # planner calls timed out since the last plan (see below)
     solution: tuple[GroundAction, ...] | None = None  # the actions that first reached the goal
     goal_nes: int | None = None  # NES when the goal was first reached
     wall_s: float = 0.0
@@ -116,11 +116,12 @@ class LoopState:
 
     @property
     def planner_limit_s(self) -> float:
-        """The planner's time limit now: W, halved after each validation that timed out
-        since the planner last found a plan, down to MIN_PLANNER_LIMIT_S. While the model is
-        still wrong, a sampled domain is often unsolvable without the planner being able to
-        prove it (parking spent its whole wall budget in six 30 s calls); once a plan is
-        found the full W is given again."""
+        """The planner's time limit now: W, halved after each planner call (validation's or
+        the sampler's) that timed out since one last found a plan on the believed domain,
+        down to MIN_PLANNER_LIMIT_S. While the model is still wrong, a sampled domain is
+        often unsolvable without the planner being able to prove it (parking spent its
+        whole wall budget in six 30 s calls); once such a plan is found the full W is given
+        again."""
         halved = self.config.planner_timeout_s * 0.5**self.planner_timeouts
         return min(self.config.planner_timeout_s, max(MIN_PLANNER_LIMIT_S, halved))
 

@@ -27,7 +27,7 @@ from app.induction.lifting import (
     false_before,
     literal_value,
 )
-from app.induction.modules import SamplingContext, Trajectory
+from app.induction.modules import PlannerTally, SamplingContext, Trajectory
 from app.induction.symbolic.semantics import ActionHypothesis, Capabilities
 from app.pddl.model import Action, And, Atom, Domain, Formula, GroundAction, Or, Problem
 from app.pddl.simulator import Simulator
@@ -176,7 +176,9 @@ def _tested_literals(skeleton: Domain, action: Action, h: ActionHypothesis) -> S
     return candidate_literals(skeleton, action, negative=caps.negative, equality=caps.equality)
 
 
-def plan_optimistically(context: SamplingContext) -> Trajectory | None:
+def plan_optimistically(
+    context: SamplingContext, tally: PlannerTally | None = None
+) -> Trajectory | None:
     """A plan for the goal on the most general domain the evidence allows, when executing
     it can teach something (see :func:`informative`); None otherwise."""
     hypotheses = context.proposal.hypotheses if context.proposal else {}
@@ -185,6 +187,8 @@ def plan_optimistically(context: SamplingContext) -> Trajectory | None:
     if general is None:
         return None
     result = plan(general, context.problem, timeout_s=context.planner_timeout_s, partial=False)
+    if tally is not None:
+        tally.count(result)
     if result.plan is None or not result.plan.steps:
         return None
     steps = tuple(result.plan.steps)

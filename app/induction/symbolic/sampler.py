@@ -18,12 +18,13 @@ import math
 import random
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
 from operator import itemgetter
 
 from app.belief import to_domain
 from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import Literal, candidate_literals, false_before
-from app.induction.modules import SamplingContext, Trajectory
+from app.induction.modules import PlannerTally, SamplingContext, Trajectory
 from app.induction.symbolic.approach import addable, effect_leaves, learned_only, way_to
 from app.induction.symbolic.optimism import plan_optimistically
 from app.induction.symbolic.semantics import ActionHypothesis
@@ -51,12 +52,12 @@ BEAM_WIDTH = 12  # groundings built by beam search per action schema and step
 class SymbolicSampler:
     def sample(self, context: SamplingContext) -> Trajectory:
         rng = random.Random(context.seed)
-        planned = plan_with_belief(context, rng) if context.plan_first else None
+        tally = PlannerTally()
+        planned = plan_with_belief(context, rng, tally) if context.plan_first else None
         if planned is None and context.optimistic:
-            planned = plan_optimistically(context)
-        if planned is not None:
-            return planned
-        return explore(context, rng)
+            planned = plan_optimistically(context, tally)
+        trajectory = planned if planned is not None else explore(context, rng)
+        return replace(trajectory, planner_timeouts=tally.timeouts)
 
 
 def valid_prefix(domain: Domain, problem: Problem, steps: Sequence[GroundAction], k: int) -> int:
@@ -70,7 +71,9 @@ def valid_prefix(domain: Domain, problem: Problem, steps: Sequence[GroundAction]
     return min(k, len(steps))
 
 
-def plan_with_belief(context: SamplingContext, rng: random.Random) -> Trajectory | None:
+def plan_with_belief(
+    context: SamplingContext, rng: random.Random, tally: PlannerTally | None = None
+) -> Trajectory | None:
     likely = to_domain(context.skeleton, context.belief.most_likely())
     # The partial-goal search costs a planner call per goal conjunct; it pays off once every
     # action has been seen to work, not while the model still lacks whole actions.
@@ -81,6 +84,8 @@ def plan_with_belief(context: SamplingContext, rng: random.Random) -> Trajectory
         result = plan(
             sampled, context.problem, timeout_s=context.planner_timeout_s, partial=partial
         )
+        if tally is not None:
+            tally.count(result)
         if result.plan is None or not result.plan.steps:
             if not context.belief.uncertain_nodes(0.0, 1.0):
                 return None  # every sample is this domain: resampling cannot help
