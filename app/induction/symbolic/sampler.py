@@ -20,6 +20,7 @@ from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from operator import itemgetter
+from typing import Generic, TypeVar
 
 from app.belief import to_domain
 from app.induction.evidence import Transition, may_be_silent_success
@@ -287,19 +288,11 @@ def _groundings(
     }
 
 
-_BY_NAME: dict[int, tuple[list[GroundAction], dict[str, list[GroundAction]]]] = {}
-
-
-def _by_name(all_ground: list[GroundAction]) -> dict[str, list[GroundAction]]:
-    cached = _BY_NAME.get(id(all_ground))
-    if cached is None or cached[0] is not all_ground:
-        grouped: dict[str, list[GroundAction]] = {}
-        for g in all_ground:
-            grouped.setdefault(g.name, []).append(g)
-        _BY_NAME.clear()
-        cached = (all_ground, grouped)
-        _BY_NAME[id(all_ground)] = cached
-    return cached[1]
+def _group_by_name(all_ground: list[GroundAction]) -> dict[str, list[GroundAction]]:
+    grouped: dict[str, list[GroundAction]] = {}
+    for g in all_ground:
+        grouped.setdefault(g.name, []).append(g)
+    return grouped
 
 
 class _Failures:
@@ -783,7 +776,8 @@ def _recently_changed(transitions: Sequence[Transition]) -> frozenset[str]:
 # and argument positions, and the state to plain tuples, which hash much faster than atoms.
 _Key = tuple[str, tuple[str, ...]]
 _Compiled = tuple[Callable[[tuple[str, ...]], _Key], bool]
-_KEYS: dict[int, tuple[frozenset[Atom], set[_Key]]] = {}
+_In = TypeVar("_In")
+_Out = TypeVar("_Out")
 
 
 def _key_function(predicate: str, spec: tuple[int | str, ...]) -> Callable[[tuple[str, ...]], _Key]:
@@ -869,30 +863,36 @@ class _TrueLiterals:
         return found
 
 
-_BY_OBJECT: dict[int, tuple[set[_Key], dict[str, list[_Key]]]] = {}
+def _index_by_object(keys: set[_Key]) -> dict[str, list[_Key]]:
+    """The state's atoms (as keys) about each object."""
+    index: dict[str, list[_Key]] = {}
+    for key in keys:
+        for obj in set(key[1]):
+            index.setdefault(obj, []).append(key)
+    return index
 
 
-def _by_object(keys: set[_Key]) -> dict[str, list[_Key]]:
-    """The state's atoms (as keys) about each object, computed once per state."""
-    cached = _BY_OBJECT.get(id(keys))
-    if cached is None or cached[0] is not keys:
-        index: dict[str, list[_Key]] = {}
-        for key in keys:
-            for obj in set(key[1]):
-                index.setdefault(obj, []).append(key)
-        _BY_OBJECT.clear()
-        cached = (keys, index)
-        _BY_OBJECT[id(keys)] = cached
-    return cached[1]
+def _keys_of(state: frozenset[Atom]) -> set[_Key]:
+    return {(a.predicate, a.args) for a in state} | {_SAME}
 
 
-def _state_keys(state: frozenset[Atom]) -> set[_Key]:
-    cached = _KEYS.get(id(state))
-    if cached is None or cached[0] is not state:
-        _KEYS.clear()
-        cached = (state, {(a.predicate, a.args) for a in state} | {_SAME})
-        _KEYS[id(state)] = cached
-    return cached[1]
+class _LastOnly(Generic[_In, _Out]):
+    """``compute`` remembered for the last argument, by identity: the explorer asks about
+    the same state (or grounding list) many times in a row, and each answer is costly."""
+
+    def __init__(self, compute: Callable[[_In], _Out]) -> None:
+        self.compute = compute
+        self.last: tuple[_In, _Out] | None = None
+
+    def __call__(self, arg: _In) -> _Out:
+        if self.last is None or self.last[0] is not arg:
+            self.last = (arg, self.compute(arg))
+        return self.last[1]
+
+
+_state_keys = _LastOnly(_keys_of)
+_by_object = _LastOnly(_index_by_object)
+_by_name = _LastOnly(_group_by_name)
 
 
 def _value(c: _Compiled, args: tuple[str, ...], keys: set[_Key]) -> bool:
