@@ -67,7 +67,9 @@ def _run_recording(env: Environment, config: LoopConfig) -> list[LoopState]:
 
 @pytest.mark.parametrize("observability", ["full", "masked"])
 def test_resume_after_every_kind_of_step_gives_the_same_result(observability: str) -> None:
-    config = LoopConfig(seed=1)
+    # Masked, the whole run is long (about 4 minutes for its 8 resumed copies); its first
+    # iterations already hold every kind of step.
+    config = LoopConfig(seed=1, max_iterations=100 if observability == "full" else 12)
     baseline_env = blocks_env(observability=observability)
     states = _run_recording(baseline_env, config)
     final = states[-1]
