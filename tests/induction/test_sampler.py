@@ -207,3 +207,57 @@ def test_right_after_an_action_works_its_untried_sibling_undoes_it() -> None:
     context = blocks_context(later, held_b)
     hypotheses = context.proposal.hypotheses if context.proposal else {}
     assert _undo_tries(context, hypotheses, []) == {}
+
+
+SHUTTLE = parse_domain(
+    """
+    (define (domain shuttle)
+      (:requirements :strips)
+      (:predicates (at ?x) (link ?x ?y) (done ?x))
+      (:action go :parameters (?from ?to))
+      (:action work :parameters (?x)))
+    """
+)
+
+
+def shuttle_state(place: str) -> frozenset[Atom]:
+    return frozenset({Atom("at", (place,)), Atom("link", ("a", "b")), Atom("link", ("b", "a"))})
+
+
+def test_what_failed_twice_here_is_tried_when_the_known_actions_reach_nothing_new() -> None:
+    # Two places and a shuttle between them: both states are seen, and in each two groundings
+    # of work failed. Waiting for a new state before trying work again waits forever (tpp's
+    # load after its only buy): the untried (work a) is tried where it is.
+    at_a, at_b = Snapshot(shuttle_state("a")), Snapshot(shuttle_state("b"))
+    go_ab, go_ba = GroundAction("go", ("a", "b")), GroundAction("go", ("b", "a"))
+    history = [
+        Transition(go_ab, at_a, at_b),
+        Transition(go_ba, at_b, at_a),
+        # Going from where the shuttle is not, or where no link leads, fails: go is known.
+        Transition(go_ba, at_a, at_a),
+        Transition(go_ab, at_b, at_b),
+        Transition(GroundAction("go", ("a", "c")), at_a, at_a),
+        Transition(GroundAction("go", ("b", "c")), at_b, at_b),
+        *(Transition(GroundAction("work", (x,)), at_a, at_a) for x in ("b", "c")),
+        *(Transition(GroundAction("work", (x,)), at_b, at_b) for x in ("a", "c")),
+    ]
+    names = ("a", "b", "c")
+    problem = Problem(
+        "p",
+        "shuttle",
+        tuple(TypedName(n, ("object",)) for n in names),
+        at_a.true_atoms,
+        Atom("done", ("a",)),
+    )
+    context = SamplingContext(
+        skeleton=SHUTTLE,
+        problem=problem,
+        belief=Belief.empty(SHUTTLE),
+        transitions=history,
+        proposal=propose_semantics(SHUTTLE, history, {"object": names}),
+        seed=0,
+        prospection=True,
+        planner_timeout_s=5.0,
+    )
+    trajectory = explore(context, random.Random(0))
+    assert trajectory.actions[0] == GroundAction("work", ("a",))

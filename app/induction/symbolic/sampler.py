@@ -119,12 +119,23 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     # Compiled once per call: the evidence they read does not change while the walk is built.
     schemas = _schemas(context, hypotheses)
 
+    blocking = True  # an untried action that failed twice here waits for a new state
+
     def novel(action: GroundAction) -> bool:
         return simulator.is_applicable(state, action) and simulator.apply(state, action) not in seen
 
     for _ in range(context.horizon):
         best = _best_action(
-            context, hypotheses, groundings, state, failed_here, chosen, rng, novel, schemas
+            context,
+            hypotheses,
+            groundings,
+            state,
+            failed_here,
+            chosen,
+            rng,
+            novel,
+            schemas,
+            blocking,
         )
         if not chosen and (best is None or best[2] < TIER_UNKNOWN):
             # No untried action is worth trying here: plan a way to where one may work.
@@ -146,6 +157,24 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
             path = _path_to_novelty(Simulator(learned, context.problem), state, seen, known)
             if path:
                 return Trajectory(path, "explore", "to the nearest state never seen")
+            # What is known reaches no new state, so what is blocked here stays blocked
+            # wherever the walk goes: from now on try it anyway (tpp's load after the
+            # only buy, two states apart).
+            blocking = False
+            unblocked = _best_action(
+                context,
+                hypotheses,
+                groundings,
+                state,
+                failed_here,
+                chosen,
+                rng,
+                novel,
+                schemas,
+                blocking,
+            )
+            if unblocked is not None and unblocked[2] > TIER_KNOWN:
+                action, predictable, _ = unblocked
         chosen.append(action)
         if not predictable or not simulator.is_applicable(state, action):
             break
@@ -402,8 +431,10 @@ def _best_action(
     rng: random.Random,
     novel: Callable[[GroundAction], bool] = lambda _: False,
     schemas: Mapping[str, _Schema] | None = None,
+    blocking: bool = True,
 ) -> tuple[GroundAction, bool, int] | None:
-    """The most informative action here, whether its outcome is predictable, and its tier."""
+    """The most informative action here, whether its outcome is predictable, and its tier.
+    ``blocking``: an untried action that failed twice here ranks below the known ones."""
     best: tuple[tuple[int, float], float, GroundAction, bool] | None = None
     schemas = schemas or _schemas(context, hypotheses)
     keys = _state_keys(state)
@@ -416,7 +447,7 @@ def _best_action(
             candidates.append(undo[action.name])
         # An action that already failed twice here is likely blocked by something this
         # state lacks: first change the state with what is known.
-        blocked = failed_here.of_schema_here(state, action.name) >= 2
+        blocked = blocking and failed_here.of_schema_here(state, action.name) >= 2
         for g in candidates:
             if g in chosen or failed_here.ruled_out(state, g):
                 continue
