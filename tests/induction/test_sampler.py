@@ -6,8 +6,16 @@ import random
 
 from app.belief import Belief
 from app.induction.evidence import Snapshot, Transition
+from app.induction.lifting import Literal
 from app.induction.modules import SamplingContext
-from app.induction.symbolic.sampler import _Failures, _Schema, _state_keys, _undo_tries, explore
+from app.induction.symbolic.sampler import (
+    _Failures,
+    _initial_named,
+    _Schema,
+    _state_keys,
+    _undo_tries,
+    explore,
+)
 from app.induction.symbolic.semantics import propose_semantics
 from app.pddl.model import Atom, GroundAction, Problem, TypedName
 from app.pddl.parser import parse_domain
@@ -261,3 +269,43 @@ def test_what_failed_twice_here_is_tried_when_the_known_actions_reach_nothing_ne
     )
     trajectory = explore(context, random.Random(0))
     assert trajectory.actions[0] == GroundAction("work", ("a",))
+
+
+def test_a_one_letter_parameter_is_likely_of_the_class_named_from_its_letter() -> None:
+    satellite = parse_domain(
+        """
+        (define (domain satellite)
+          (:requirements :strips)
+          (:predicates (satellite ?x) (direction ?x) (mode ?x) (instrument ?x) (mine ?x)
+                       (pointing ?s ?d))
+          (:action turn_to :parameters (?s ?d_new ?d_prev))
+          (:action take_image :parameters (?s ?d ?i ?m ?to)))
+        """
+    )
+    turn = satellite.action("turn_to")
+    assert _initial_named(satellite, turn) == {
+        Literal(Atom("satellite", ("?s",))),
+        Literal(Atom("direction", ("?d_new",))),
+        Literal(Atom("direction", ("?d_prev",))),
+    }
+    # ?m could be mode or mine: no guess; ?to is a word, not an initial.
+    image = _initial_named(satellite, satellite.action("take_image"))
+    assert {lit.atom.args[0] for lit in image} == {"?s", "?d", "?i"}
+    # A declared type says more than a name.
+    typed = parse_domain(
+        """
+        (define (domain typed)
+          (:requirements :strips :typing)
+          (:types sat)
+          (:predicates (satellite ?x - sat))
+          (:action turn :parameters (?s - sat)))
+        """
+    )
+    assert _initial_named(typed, typed.action("turn")) == frozenset()
+    # The explorer's first try takes the guess: the satellite as ?s.
+    schema = _Schema(satellite, turn, None, [], frozenset())
+    state = frozenset({Atom("satellite", ("sat1",)), Atom("direction", ("star",))})
+    keys = _state_keys(state | {Atom("direction", ("moon",))})
+    right = schema.score(GroundAction("turn_to", ("sat1", "star", "moon")), keys)
+    wrong = schema.score(GroundAction("turn_to", ("star", "sat1", "moon")), keys)
+    assert right is not None and wrong is not None and right[0] > wrong[0]

@@ -16,6 +16,7 @@ from __future__ import annotations
 import itertools
 import math
 import random
+import re
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
@@ -510,9 +511,12 @@ class _Schema:
         # The prior of an action never seen to succeed (see ``score``): each candidate
         # literal is a precondition with a small chance, more when the predicate is named
         # like its parameter; every failure says one of the literals false then was one.
+        initials = _initial_named(domain, action)
         prior = [
             NAMED_PRIOR
             if lit in siblings
+            else INITIAL_PRIOR
+            if lit in initials
             else _prior(lit, len(literals), len(action.parameters), action)
             for lit in literals
         ]
@@ -730,6 +734,28 @@ def _name_prior(literal: Literal) -> float:
     if len(param) < 3 or len(predicate) < 3:
         return 0.0
     return NAME_BONUS if predicate.startswith(param) or param.startswith(predicate) else 0.0
+
+
+INITIAL_PRIOR = 0.5  # a one-letter parameter and the one class named from that letter
+
+
+def _initial_named(domain: Domain, action: Action) -> frozenset[Literal]:
+    """A parameter named by one letter, as ``?s``, ``?d_new`` or ``?c1``, is often named
+    after its type's initial (satellite's ?s, ?d, ?i, ?m; zenotravel's ?p, ?a, ?c): the
+    unary atom over it is a likely type test when exactly one unary predicate starts with
+    that letter. (Only single letters: ``?to`` in npuzzle is no tile.)"""
+    unary = [p.name for p in domain.predicates if len(p.parameters) == 1]
+    out = set()
+    for parameter in action.parameters:
+        if parameter.types != ("object",):
+            continue  # a declared type says more than a name
+        head = re.split(r"[^a-z]", parameter.name.lstrip("?").lower(), maxsplit=1)[0]
+        if len(head) != 1:
+            continue
+        named = [u for u in unary if u.lower().startswith(head)]
+        if len(named) == 1:
+            out.add(Literal(Atom(named[0], (parameter.name,))))
+    return frozenset(out)
 
 
 def _sibling_literals(
