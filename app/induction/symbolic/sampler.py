@@ -28,6 +28,13 @@ from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import Literal, candidate_literals, false_before
 from app.induction.modules import PlannerTally, SamplingContext, Trajectory
 from app.induction.symbolic.approach import addable, effect_leaves, learned_only, way_to
+from app.induction.symbolic.classes import (
+    MAX_CLASS_PRIOR,
+    MIN_CLASS_PRIOR,
+    ObjectClasses,
+    class_marginals,
+    object_classes,
+)
 from app.induction.symbolic.optimism import plan_optimistically
 from app.induction.symbolic.semantics import ActionHypothesis
 from app.pddl.grounding import Grounder, ObjectTable
@@ -397,6 +404,7 @@ def _schemas(
 ) -> dict[str, _Schema]:
     failures = [t for t in context.transitions if not t.succeeded]
     recent = _recently_changed(context.transitions)
+    classes = object_classes(context.skeleton, context.problem, context.transitions)
     return {
         action.name: _Schema(
             context.skeleton,
@@ -405,6 +413,7 @@ def _schemas(
             failures,
             recent,
             _sibling_literals(context.skeleton, action, hypotheses),
+            classes,
         )
         for action in context.skeleton.actions
     }
@@ -481,6 +490,7 @@ class _Schema:
         failures: list[Transition],
         recent: frozenset[str],
         siblings: frozenset[Literal] = frozenset(),
+        classes: ObjectClasses | None = None,
     ) -> None:
         self.hypothesis = hypothesis
         self.recent = recent
@@ -503,6 +513,7 @@ class _Schema:
         self.clauses = [_compile(action, clause) for clause in clauses]
         self.known = hypothesis is not None and hypothesis.known
         literals = list(hypothesis.kept) if hypothesis is not None and self.known else candidates
+        self.literals = literals
         self.compiled = _compile(action, literals)
         index = {p.name: i for i, p in enumerate(action.parameters)}
         self.last_position = [
@@ -520,6 +531,21 @@ class _Schema:
             else _prior(lit, len(literals), len(action.parameters), action)
             for lit in literals
         ]
+        if classes is not None and not self.known:
+            tests = [
+                i
+                for i, lit in enumerate(literals)
+                if lit not in siblings and _is_class_test(lit, classes, index)
+            ]
+            if not any(literals[i] in initials or _name_prior(literals[i]) for i in tests):
+                # Untyped, and no parameter's name says its class (depots' ?x ?y ?z ?p):
+                # the class tests are one per parameter, not independent literals. Where
+                # names speak, they are the better prior, and they stay it.
+                marginals = class_marginals(action, classes, certain)
+                for i in tests:
+                    atom = literals[i].atom
+                    chance = marginals[index[atom.args[0]]][atom.predicate]
+                    prior[i] = min(MAX_CLASS_PRIOR, max(MIN_CLASS_PRIOR, chance))
         self.prior = prior
         self.absent = [math.log1p(-p) for p in prior]
         position = {lit: i for i, lit in enumerate(literals)}
@@ -756,6 +782,16 @@ def _initial_named(domain: Domain, action: Action) -> frozenset[Literal]:
         if len(named) == 1:
             out.add(Literal(Atom(named[0], (parameter.name,))))
     return frozenset(out)
+
+
+def _is_class_test(literal: Literal, classes: ObjectClasses, index_of: Mapping[str, int]) -> bool:
+    atom = literal.atom
+    return (
+        literal.positive
+        and len(atom.args) == 1
+        and atom.args[0] in index_of
+        and atom.predicate in classes.names
+    )
 
 
 def _sibling_literals(

@@ -1,0 +1,99 @@
+"""Object classes of an untyped skeleton, and which class each parameter of an untried action
+likely needs.
+
+In an untyped domain the types are unary predicates that never change, as ``(truck ?x)``,
+``(hoist ?x)``, ``(place ?x)``, and nearly every parameter is tested by one of them. Read as
+independent literals, these tests favour the objects of the most classes (a crate is also a
+surface), and a failure, which any of forty false literals may explain, barely moves the
+belief. Read as one class (or none) per parameter, a failed grounding lowers its objects'
+classes in those places together, and the explorer turns to other kinds of object.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from app.induction.evidence import Transition
+from app.pddl.model import OBJECT, Action, Domain, Problem
+
+NO_CLASS = ""  # the parameter is tested by no class
+REST_HELD = 0.5  # the chance the rest of a precondition held at a failure whose classes did
+SWEEPS = 3  # mean-field passes: each parameter's classes given the others'
+MIN_CLASS_PRIOR, MAX_CLASS_PRIOR = 0.02, 0.9
+
+
+@dataclass(frozen=True)
+class ObjectClasses:
+    names: frozenset[str]  # the class predicates
+    of: Mapping[str, frozenset[str]]  # each object's classes
+
+
+def object_classes(
+    skeleton: Domain, problem: Problem, transitions: Sequence[Transition]
+) -> ObjectClasses | None:
+    """The unary predicates never seen to change that hold of some objects but not all, in
+    a skeleton that declares no types; None in a typed one (its types say it already)."""
+    if any(t.name != OBJECT for t in skeleton.types):
+        return None
+    unary = {p.name for p in skeleton.predicates if len(p.parameters) == 1}
+    changed: set[str] = set()
+    for t in transitions:
+        shown = (t.before.true_atoms ^ t.after.true_atoms) - t.before.hidden - t.after.hidden
+        changed.update(a.predicate for a in shown)
+    members: dict[str, set[str]] = {}
+    for atom in problem.init:
+        if atom.predicate in unary and atom.predicate not in changed:
+            members.setdefault(atom.predicate, set()).add(atom.args[0])
+    everything = len({o.name for o in problem.objects} | {c.name for c in skeleton.constants})
+    names = frozenset(c for c, m in members.items() if len(m) < everything)
+    if not names:
+        return None
+    of: dict[str, set[str]] = {}
+    for c in names:
+        for obj in members[c]:
+            of.setdefault(obj, set()).add(c)
+    return ObjectClasses(names, {obj: frozenset(cs) for obj, cs in of.items()})
+
+
+def class_marginals(
+    action: Action,
+    classes: ObjectClasses,
+    failures: Sequence[Transition],
+) -> list[dict[str, float]]:
+    """For each parameter, the chance that its test is each class (or ``NO_CLASS``), given
+    the action's failures: a failure says that not all tests held with the rest, so each
+    class its objects had loses by the chance the rest held (the other parameters' tests
+    and the other literals). Every class (and none) starts alike: this is for parameters
+    whose names say nothing."""
+    options = (*sorted(classes.names), NO_CLASS)
+    params = [p.name for p in action.parameters]
+    signatures = Counter(
+        tuple(classes.of.get(a, frozenset()) for a in f.action.args) for f in failures
+    )
+    marginals = [{c: 1 / len(options) for c in options} for _ in params]
+    for _ in range(SWEEPS if signatures else 0):
+        held = {
+            sig: [m[NO_CLASS] + sum(m[c] for c in sig[j]) for j, m in enumerate(marginals)]
+            for sig in signatures
+        }
+        updated = []
+        for i in range(len(params)):
+            log_weights = dict.fromkeys(options, 0.0)
+            for sig, count in signatures.items():
+                rest = REST_HELD * math.prod(h for j, h in enumerate(held[sig]) if j != i)
+                loss = count * math.log1p(-rest)
+                for c in (*sig[i], NO_CLASS):
+                    log_weights[c] += loss
+            updated.append(_normalised(log_weights))
+        marginals = updated
+    return marginals
+
+
+def _normalised(log_weights: Mapping[str, float]) -> dict[str, float]:
+    top = max(log_weights.values())
+    exp = {c: math.exp(v - top) for c, v in log_weights.items()}
+    total = sum(exp.values())
+    return {c: v / total for c, v in exp.items()}
