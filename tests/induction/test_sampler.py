@@ -17,7 +17,7 @@ from app.induction.symbolic.sampler import (
     explore,
 )
 from app.induction.symbolic.semantics import propose_semantics
-from app.pddl.model import Atom, GroundAction, Problem, TypedName
+from app.pddl.model import Atom, Domain, GroundAction, Problem, TypedName
 from app.pddl.parser import parse_domain
 
 # Untyped, parameters named ?x ?y ?z: nothing but the observations says which object is what.
@@ -46,20 +46,30 @@ INIT = frozenset(
 )
 
 
-def context(transitions: list[Transition]) -> SamplingContext:
-    objects = tuple(TypedName(n, ("object",)) for n in NAMES)
-    problem = Problem("p", "depot", objects, INIT, Atom("at", ("t1", "p2")))
-    proposal = propose_semantics(DOMAIN, transitions, {"object": NAMES})
+def untyped_context(
+    skeleton: Domain,
+    names: tuple[str, ...],
+    state: frozenset[Atom],
+    goal: Atom,
+    transitions: list[Transition],
+) -> SamplingContext:
+    """What the explorer sees in an untyped skeleton, with semantics proposed from
+    ``transitions``."""
+    objects = tuple(TypedName(n, ("object",)) for n in names)
     return SamplingContext(
-        skeleton=DOMAIN,
-        problem=problem,
-        belief=Belief.empty(DOMAIN),
+        skeleton=skeleton,
+        problem=Problem("p", skeleton.name, objects, state, goal),
+        belief=Belief.empty(skeleton),
         transitions=transitions,
-        proposal=proposal,
+        proposal=propose_semantics(skeleton, transitions, {"object": names}),
         seed=0,
         prospection=True,
         planner_timeout_s=5.0,
     )
+
+
+def context(transitions: list[Transition]) -> SamplingContext:
+    return untyped_context(DOMAIN, NAMES, INIT, Atom("at", ("t1", "p2")), transitions)
 
 
 def failed(*args: str) -> Transition:
@@ -179,19 +189,7 @@ UNSTACKED = frozenset(
 
 
 def blocks_context(transitions: list[Transition], state: frozenset[Atom]) -> SamplingContext:
-    names = ("a", "b", "c")
-    objects = tuple(TypedName(n, ("object",)) for n in names)
-    problem = Problem("p", "blocks", objects, state, Atom("on", ("c", "a")))
-    return SamplingContext(
-        skeleton=BLOCKS,
-        problem=problem,
-        belief=Belief.empty(BLOCKS),
-        transitions=transitions,
-        proposal=propose_semantics(BLOCKS, transitions, {"object": names}),
-        seed=0,
-        prospection=True,
-        planner_timeout_s=5.0,
-    )
+    return untyped_context(BLOCKS, ("a", "b", "c"), state, Atom("on", ("c", "a")), transitions)
 
 
 def test_right_after_an_action_works_its_untried_sibling_undoes_it() -> None:
@@ -249,23 +247,8 @@ def test_what_failed_twice_here_is_tried_when_the_known_actions_reach_nothing_ne
         *(Transition(GroundAction("work", (x,)), at_a, at_a) for x in ("b", "c")),
         *(Transition(GroundAction("work", (x,)), at_b, at_b) for x in ("a", "c")),
     ]
-    names = ("a", "b", "c")
-    problem = Problem(
-        "p",
-        "shuttle",
-        tuple(TypedName(n, ("object",)) for n in names),
-        at_a.true_atoms,
-        Atom("done", ("a",)),
-    )
-    context = SamplingContext(
-        skeleton=SHUTTLE,
-        problem=problem,
-        belief=Belief.empty(SHUTTLE),
-        transitions=history,
-        proposal=propose_semantics(SHUTTLE, history, {"object": names}),
-        seed=0,
-        prospection=True,
-        planner_timeout_s=5.0,
+    context = untyped_context(
+        SHUTTLE, ("a", "b", "c"), at_a.true_atoms, Atom("done", ("a",)), history
     )
     trajectory = explore(context, random.Random(0))
     assert trajectory.actions[0] == GroundAction("work", ("a",))

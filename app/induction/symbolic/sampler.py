@@ -132,19 +132,14 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     def novel(action: GroundAction) -> bool:
         return simulator.is_applicable(state, action) and simulator.apply(state, action) not in seen
 
-    for _ in range(context.horizon):
-        best = _best_action(
-            context,
-            hypotheses,
-            groundings,
-            state,
-            failed_here,
-            chosen,
-            rng,
-            novel,
-            schemas,
+    def best_here() -> tuple[GroundAction, bool, int] | None:
+        return _best_action(
+            context, hypotheses, groundings, state, failed_here, chosen, rng, novel, schemas,
             blocking,
-        )
+        )  # fmt: skip
+
+    for _ in range(context.horizon):
+        best = best_here()
         if not chosen and (best is None or best[2] < TIER_UNKNOWN):
             # No untried action is worth trying here: plan a way to where one may work.
             way = _approach_untried(
@@ -169,18 +164,7 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
             # wherever the walk goes: from now on try it anyway (tpp's load after the
             # only buy, two states apart).
             blocking = False
-            unblocked = _best_action(
-                context,
-                hypotheses,
-                groundings,
-                state,
-                failed_here,
-                chosen,
-                rng,
-                novel,
-                schemas,
-                blocking,
-            )
+            unblocked = best_here()
             if unblocked is not None and unblocked[2] > TIER_KNOWN:
                 action, predictable, _ = unblocked
         chosen.append(action)
