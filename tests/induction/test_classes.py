@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from app.induction.evidence import Snapshot, Transition
@@ -67,8 +69,12 @@ def test_a_typed_skeleton_has_no_classes_to_infer() -> None:
           (:action go :parameters (?x - truck)))
         """
     )
-    problem = Problem("p", "t", (TypedName("a", ("truck",)),), frozenset(), Atom("big", ("a",)))
+    objects = (TypedName("a", ("truck",)), TypedName("b", ("truck",)))
+    problem = Problem("p", "t", objects, frozenset({Atom("big", ("a",))}), Atom("big", ("b",)))
     assert object_classes(typed, problem, []) is None
+    # Its declared types away, (big a) would be a class.
+    untyped = replace(typed, types=())
+    assert object_classes(untyped, problem, []) is not None
 
 
 def test_each_failure_lowers_the_classes_its_objects_had_in_their_places() -> None:
@@ -100,3 +106,32 @@ def test_the_explorer_reads_class_tests_as_one_class_per_parameter() -> None:
     plain = _Schema(DEPOT, action, None, history, frozenset())
     plain_prior = dict(zip(plain.literals, plain.prior, strict=True))
     assert plain_prior[truck_x] == plain_prior[crate_x]
+
+
+def test_a_failure_that_may_have_been_a_silent_success_counts_for_less() -> None:
+    classes = object_classes(DEPOT, PROBLEM, [])
+    assert classes is not None
+    action = DEPOT.action("drive")
+    history = [failed("c1", "p1", "p2")] * 3
+    sure = class_marginals(action, classes, history)
+    doubtful = class_marginals(action, classes, [], history)
+    uniform = class_marginals(action, classes, [])
+    assert sure[0]["crate"] < doubtful[0]["crate"] < uniform[0]["crate"]
+
+
+def test_a_name_keeps_the_class_model_away_from_the_action() -> None:
+    # ?truck names its class: the name prior stays, and the other tests stay independent.
+    named = parse_domain(
+        """
+        (define (domain depot)
+          (:requirements :strips)
+          (:predicates (truck ?x) (place ?x) (crate ?x) (surface ?x) (clear ?x) (at ?x ?y))
+          (:action drive :parameters (?truck ?y ?z)))
+        """
+    )
+    classes = object_classes(named, PROBLEM, [])
+    action = named.action("drive")
+    history = [failed("c1", "p1", "p2")] * 3
+    with_classes = _Schema(named, action, None, history, frozenset(), frozenset(), classes)
+    without = _Schema(named, action, None, history, frozenset())
+    assert with_classes.prior == without.prior

@@ -21,6 +21,7 @@ from app.pddl.model import OBJECT, Action, Domain, Problem
 
 NO_CLASS = ""  # the parameter is tested by no class
 REST_HELD = 0.5  # the chance the rest of a precondition held at a failure whose classes did
+DOUBTFUL = 0.8  # the chance a doubtful failure (hidden atoms, repeated objects) was one
 SWEEPS = 3  # mean-field passes: each parameter's classes given the others'
 MIN_CLASS_PRIOR, MAX_CLASS_PRIOR = 0.02, 0.9
 
@@ -62,29 +63,33 @@ def class_marginals(
     action: Action,
     classes: ObjectClasses,
     failures: Sequence[Transition],
+    doubtful: Sequence[Transition] = (),
 ) -> list[dict[str, float]]:
     """For each parameter, the chance that its test is each class (or ``NO_CLASS``), given
     the action's failures: a failure says that not all tests held with the rest, so each
     class its objects had loses by the chance the rest held (the other parameters' tests
-    and the other literals). Every class (and none) starts alike: this is for parameters
-    whose names say nothing."""
+    and the other literals). A ``doubtful`` failure, which may have been a success that
+    showed nothing, counts for less. Every class (and none) starts alike: this is for
+    parameters whose names say nothing."""
     options = (*sorted(classes.names), NO_CLASS)
     params = [p.name for p in action.parameters]
     signatures = Counter(
-        tuple(classes.of.get(a, frozenset()) for a in f.action.args) for f in failures
+        (tuple(classes.of.get(a, frozenset()) for a in f.action.args), weight)
+        for group, weight in ((failures, 1.0), (doubtful, DOUBTFUL))
+        for f in group
     )
     marginals = [{c: 1 / len(options) for c in options} for _ in params]
     for _ in range(SWEEPS if signatures else 0):
         held = {
             sig: [m[NO_CLASS] + sum(m[c] for c in sig[j]) for j, m in enumerate(marginals)]
-            for sig in signatures
+            for sig, _ in signatures
         }
         updated = []
         for i in range(len(params)):
             log_weights = dict.fromkeys(options, 0.0)
-            for sig, count in signatures.items():
+            for (sig, weight), count in signatures.items():
                 rest = REST_HELD * math.prod(h for j, h in enumerate(held[sig]) if j != i)
-                loss = count * math.log1p(-rest)
+                loss = count * math.log1p(-weight * rest)
                 for c in (*sig[i], NO_CLASS):
                     log_weights[c] += loss
             updated.append(_normalised(log_weights))

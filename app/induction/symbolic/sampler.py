@@ -39,6 +39,7 @@ from app.induction.symbolic.optimism import plan_optimistically
 from app.induction.symbolic.semantics import ActionHypothesis
 from app.pddl.grounding import Grounder, ObjectTable
 from app.pddl.model import (
+    OBJECT,
     Action,
     Add,
     AndEffect,
@@ -160,9 +161,9 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
             path = _path_to_novelty(Simulator(learned, context.problem), state, seen, known)
             if path:
                 return Trajectory(path, "explore", "to the nearest state never seen")
-            # What is known reaches no new state, so what is blocked here stays blocked
-            # wherever the walk goes: from now on try it anyway (tpp's load after the
-            # only buy, two states apart).
+            # What is known reaches no new state (within the search's limit), so what is
+            # blocked here stays blocked wherever the walk goes: from now on try it anyway
+            # (tpp's load after the only buy, two states apart).
             blocking = False
             unblocked = best_here()
             if unblocked is not None and unblocked[2] > TIER_KNOWN:
@@ -428,7 +429,9 @@ def _best_action(
     blocking: bool = True,
 ) -> tuple[GroundAction, bool, int] | None:
     """The most informative action here, whether its outcome is predictable, and its tier.
-    ``blocking``: an untried action that failed twice here ranks below the known ones."""
+    ``blocking``: a schema two of whose groundings failed here ranks below the known
+    actions' believed-applicable groundings (untried groundings, and tests of a known
+    action's unconfirmed literals)."""
     best: tuple[tuple[int, float], float, GroundAction, bool] | None = None
     schemas = schemas or _schemas(context, hypotheses)
     keys = _state_keys(state)
@@ -516,16 +519,17 @@ class _Schema:
             for lit in literals
         ]
         if classes is not None and not self.known:
-            tests = [
-                i
-                for i, lit in enumerate(literals)
-                if lit not in siblings and _is_class_test(lit, classes, index)
+            tests = [i for i, lit in enumerate(literals) if _is_class_test(lit, classes, index)]
+            named = [
+                lit
+                for lit in (literals[i] for i in tests)
+                if lit in initials or lit in siblings or _name_prior(lit)
             ]
-            if not any(literals[i] in initials or _name_prior(literals[i]) for i in tests):
+            if not named:
                 # Untyped, and no parameter's name says its class (depots' ?x ?y ?z ?p):
                 # the class tests are one per parameter, not independent literals. Where
                 # names speak, they are the better prior, and they stay it.
-                marginals = class_marginals(action, classes, certain)
+                marginals = class_marginals(action, classes, certain, doubtful)
                 for i in tests:
                     atom = literals[i].atom
                     chance = marginals[index[atom.args[0]]][atom.predicate]
@@ -754,11 +758,11 @@ def _initial_named(domain: Domain, action: Action) -> frozenset[Literal]:
     after its type's initial (satellite's ?s, ?d, ?i, ?m; zenotravel's ?p, ?a, ?c): the
     unary atom over it is a likely type test when exactly one unary predicate starts with
     that letter. (Only single letters: ``?to`` in npuzzle is no tile.)"""
+    if any(t.name != OBJECT for t in domain.types):
+        return frozenset()  # declared types say more than names
     unary = [p.name for p in domain.predicates if len(p.parameters) == 1]
     out = set()
     for parameter in action.parameters:
-        if parameter.types != ("object",):
-            continue  # a declared type says more than a name
         head = re.split(r"[^a-z]", parameter.name.lstrip("?").lower(), maxsplit=1)[0]
         if len(head) != 1:
             continue
