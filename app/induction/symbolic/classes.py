@@ -32,12 +32,18 @@ class ObjectClasses:
     of: Mapping[str, frozenset[str]]  # each object's classes
 
 
+def is_untyped(skeleton: Domain) -> bool:
+    """Whether the skeleton declares no type but ``object``: then names and unary facts are
+    all that says what an object is."""
+    return all(t.name == OBJECT for t in skeleton.types)
+
+
 def object_classes(
     skeleton: Domain, problem: Problem, transitions: Sequence[Transition]
 ) -> ObjectClasses | None:
     """The unary predicates never seen to change that hold of some objects but not all, in
     a skeleton that declares no types; None in a typed one (its types say it already)."""
-    if any(t.name != OBJECT for t in skeleton.types):
+    if not is_untyped(skeleton):
         return None
     unary = {p.name for p in skeleton.predicates if len(p.parameters) == 1}
     changed: set[str] = set()

@@ -33,13 +33,13 @@ from app.induction.symbolic.classes import (
     MIN_CLASS_PRIOR,
     ObjectClasses,
     class_marginals,
+    is_untyped,
     object_classes,
 )
 from app.induction.symbolic.optimism import plan_optimistically
 from app.induction.symbolic.semantics import ActionHypothesis
 from app.pddl.grounding import Grounder, ObjectTable
 from app.pddl.model import (
-    OBJECT,
     Action,
     Add,
     AndEffect,
@@ -520,12 +520,10 @@ class _Schema:
         ]
         if classes is not None and not self.known:
             tests = [i for i, lit in enumerate(literals) if _is_class_test(lit, classes, index)]
-            named = [
-                lit
-                for lit in (literals[i] for i in tests)
-                if lit in initials or lit in siblings or _name_prior(lit)
-            ]
-            if not named:
+            if not any(
+                literals[i] in initials or literals[i] in siblings or _name_prior(literals[i])
+                for i in tests
+            ):
                 # Untyped, and no parameter's name says its class (depots' ?x ?y ?z ?p):
                 # the class tests are one per parameter, not independent literals. Where
                 # names speak, they are the better prior, and they stay it.
@@ -758,7 +756,7 @@ def _initial_named(domain: Domain, action: Action) -> frozenset[Literal]:
     after its type's initial (satellite's ?s, ?d, ?i, ?m; zenotravel's ?p, ?a, ?c): the
     unary atom over it is a likely type test when exactly one unary predicate starts with
     that letter. (Only single letters: ``?to`` in npuzzle is no tile.)"""
-    if any(t.name != OBJECT for t in domain.types):
+    if not is_untyped(domain):
         return frozenset()  # declared types say more than names
     unary = [p.name for p in domain.predicates if len(p.parameters) == 1]
     out = set()
