@@ -20,8 +20,9 @@ connector, and, for a statement, its literal's canonical text. Connector segment
 canonical formula (parts flattened and sorted by text), ``if`` / ``then`` below an ``imply``,
 ``when:<condition>`` with the condition written as an ``and`` of its sorted parts,
 ``forall:(<vars>)`` / ``exists:(<vars>)`` with the typed variables only (the second
-quantifier over the same variables under one parent in one proposal is ``forall#2:(<vars>)``,
-and so on, so that each keeps its own body). Examples::
+quantifier over the same variables under one parent of a precondition in one proposal is
+``forall#2:(<vars>)``, and so on, so that each keeps its own body; universal effects over the
+same variables share one node, their bodies being one conjunction). Examples::
 
     ("pre", "(clear ?x)")
     ("pre", "or:(or (p ?x) (q ?x))", "(p ?x)")
@@ -344,7 +345,10 @@ def _emit_effect(e: Effect, parent: NodeKey, out: dict[NodeKey, Node]) -> None:
             _add(out, Connector(key, "when", condition=cond))
             _emit_effect(inner, key, out)
         case ForallEffect(variables, inner):
-            key = _quantifier_key(parent, "forall", typed_list(variables), out)
+            # One node per variable list: (forall v e1) and (forall v e2) is (forall v (and
+            # e1 e2)), and a key by content keeps a node's belief when a proposal gains or
+            # loses another universal effect before it (a key by order would not).
+            key = (*parent, f"forall:({typed_list(variables)})")
             _add(out, Connector(key, "forall", variables))
             _emit_effect(inner, key, out)
 

@@ -246,6 +246,7 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
         horizon=state.config.horizon,
         plan_first=plan_first,
         optimistic=optimistic,
+        initial=None if world.env.reset_free or state.problem is None else state.problem.init,
     )
     trajectory = world.sampler.sample(context)
     # Any planner call that ran out of time halves the next limit; a plan found restores W.

@@ -85,6 +85,9 @@ class SamplingContext:
     # False once optimistic planning was tried on this belief and state (it may still be
     # worth trying when validation's planner just failed on the believed domain)
     optimistic: bool = True
+    # The problem file's initial state, where a reset leads (None: the environment has no
+    # resets): a walk may find more from there than from where the agent is.
+    initial: frozenset[Atom] | None = None
 
 
 class ProblemInitializer(Protocol):

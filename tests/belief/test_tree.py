@@ -187,6 +187,16 @@ def test_forall_effect_and_costs() -> None:
     ]
 
 
+def test_universal_effects_over_the_same_variables_share_one_node_keyed_by_content() -> None:
+    helmet = "(forall (?v - block) (when (in ?v ?x) (at ?v ?y)))"
+    win = "(forall (?v - block) (when (on ?v ?y) (clear ?x)))"
+    alone = keys(eff=f"(and {helmet})")
+    both = keys(eff=f"(and {win} {helmet})")
+    # A universal effect proposed before it leaves the other's keys (and beliefs) as they were.
+    assert set(alone) <= set(both)
+    assert [k for k in both if len(k) == 2] == [("eff", "forall:(?q0 - block)")]
+
+
 def test_parameters_renamed_by_position() -> None:
     assert keys("(on ?b ?a)", "(clear ?a)", params="?a ?b - block") == [
         ("pre", "(on ?y ?x)"),

@@ -108,12 +108,19 @@ def test_the_walk_to_the_nearest_state_never_seen() -> None:
     problem = Problem("p", "line", objects, at("c1").true_atoms, Atom("at", ("c4",)))
     states = {s.true_atoms for t in seen for s in (t.before, t.after)}
     path = _path_to_novelty(
-        Simulator(learned, problem), at("c1").true_atoms, states, frozenset({"east", "west"})
+        Simulator(learned, problem),
+        at("c1").true_atoms,
+        lambda _, __, after: after not in states,
+        frozenset({"east", "west"}),
     )
     assert path == (GroundAction("east", ("c1", "c2")), GroundAction("east", ("c2", "c3")))
     everything = states | {at(c).true_atoms for c in CELLS}
     simulator = Simulator(learned, problem)
-    assert _path_to_novelty(simulator, at("c1").true_atoms, everything, frozenset({"east"})) == ()
+    nowhere_new = _path_to_novelty(
+        simulator, at("c1").true_atoms, lambda _, __, after: after not in everything,
+        frozenset({"east"}),
+    )  # fmt: skip
+    assert nowhere_new == ()
 
 
 CARGO = parse_domain(

@@ -54,14 +54,16 @@ def untyped_context(
     transitions: list[Transition],
 ) -> SamplingContext:
     """What the explorer sees in an untyped skeleton, with semantics proposed from
-    ``transitions``."""
+    ``transitions`` and believed."""
     objects = tuple(TypedName(n, ("object",)) for n in names)
+    proposal = propose_semantics(skeleton, transitions, {"object": names})
     return SamplingContext(
         skeleton=skeleton,
         problem=Problem("p", skeleton.name, objects, state, goal),
-        belief=Belief.empty(skeleton),
+        # The belief after this one proposal: the walks use what is believed.
+        belief=Belief.empty(skeleton).update(proposal.actions),
         transitions=transitions,
-        proposal=propose_semantics(skeleton, transitions, {"object": names}),
+        proposal=proposal,
         seed=0,
         prospection=True,
         planner_timeout_s=5.0,
@@ -219,7 +221,7 @@ SHUTTLE = parse_domain(
     """
     (define (domain shuttle)
       (:requirements :strips)
-      (:predicates (at ?x) (link ?x ?y) (done ?x))
+      (:predicates (at ?x) (link ?x ?y) (done ?x) (lit ?x))
       (:action go :parameters (?from ?to))
       (:action work :parameters (?x)))
     """
@@ -227,13 +229,21 @@ SHUTTLE = parse_domain(
 
 
 def shuttle_state(place: str) -> frozenset[Atom]:
-    return frozenset({Atom("at", (place,)), Atom("link", ("a", "b")), Atom("link", ("b", "a"))})
+    return frozenset(
+        {
+            Atom("at", (place,)),
+            Atom("link", ("a", "b")),
+            Atom("link", ("b", "a")),
+            Atom("lit", ("a",)),
+        }
+    )
 
 
 def test_what_failed_twice_here_is_tried_when_the_known_actions_reach_nothing_new() -> None:
-    # Two places and a shuttle between them: both states are seen, and in each two groundings
-    # of work failed. Waiting for a new state before trying work again waits forever (tpp's
-    # load after its only buy): the untried (work a) is tried where it is.
+    # Two places and a shuttle between them: both states are seen; at a two groundings of
+    # work failed, at b all three ((work b) there for want of (lit b), which nothing makes,
+    # so no walk there can help). Waiting for a new state before trying work again waits
+    # forever (tpp's load after its only buy): the untried (work a) is tried where it is.
     at_a, at_b = Snapshot(shuttle_state("a")), Snapshot(shuttle_state("b"))
     go_ab, go_ba = GroundAction("go", ("a", "b")), GroundAction("go", ("b", "a"))
     history = [
@@ -245,7 +255,7 @@ def test_what_failed_twice_here_is_tried_when_the_known_actions_reach_nothing_ne
         Transition(GroundAction("go", ("a", "c")), at_a, at_a),
         Transition(GroundAction("go", ("b", "c")), at_b, at_b),
         *(Transition(GroundAction("work", (x,)), at_a, at_a) for x in ("b", "c")),
-        *(Transition(GroundAction("work", (x,)), at_b, at_b) for x in ("a", "c")),
+        *(Transition(GroundAction("work", (x,)), at_b, at_b) for x in ("a", "b", "c")),
     ]
     context = untyped_context(
         SHUTTLE, ("a", "b", "c"), at_a.true_atoms, Atom("done", ("a",)), history

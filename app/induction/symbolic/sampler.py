@@ -36,8 +36,10 @@ from app.induction.symbolic.classes import (
     is_untyped,
     object_classes,
 )
+from app.induction.symbolic.kin import kin_of
 from app.induction.symbolic.optimism import plan_optimistically
 from app.induction.symbolic.semantics import ActionHypothesis
+from app.induction.symbolic.situation import SeenSituations
 from app.pddl.grounding import Grounder, ObjectTable
 from app.pddl.model import (
     Action,
@@ -130,8 +132,11 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
 
     blocking = True  # an untried action that failed twice here waits for a new state
 
+    situations = _seen_situations(context, hypotheses)
+
     def novel(action: GroundAction) -> bool:
-        return simulator.is_applicable(state, action) and simulator.apply(state, action) not in seen
+        """Applicable, and in a kind of case not seen before (see situation.py)."""
+        return simulator.is_applicable(state, action) and situations.is_new(state, action)
 
     def best_here() -> tuple[GroundAction, bool, int] | None:
         return _best_action(
@@ -158,7 +163,22 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
             # Only the learned actions: an untried one is believed applicable everywhere,
             # and grounding it in every state costs millions of matches in a large task.
             learned = learned_only(likely, known)
-            path = _path_to_novelty(Simulator(learned, context.problem), state, seen, known)
+            walker = Simulator(learned, context.problem)
+            new_case: NewStep = lambda here, a, _: situations.is_new(here, a)  # noqa: E731
+            path = _path_to_novelty(walker, state, new_case, known)
+            start = context.initial
+            if (
+                not path
+                and start is not None
+                and start != state
+                and _path_to_novelty(walker, start, new_case, known)
+            ):
+                # Nothing new within reach, but from the initial state there is (RTFM after
+                # the helmet that beats the dragon was swapped away): reset.
+                return Trajectory((), "explore", "a new case is within reach after a reset")
+            path = path or _path_to_novelty(
+                walker, state, lambda _, __, after: after not in seen, known
+            )
             if path:
                 return Trajectory(path, "explore", "to the nearest state never seen")
             # What is known reaches no new state (within the search's limit), so what is
@@ -253,11 +273,27 @@ def _known(hypotheses: dict[str, ActionHypothesis]) -> frozenset[str]:
     return frozenset(name for name, h in hypotheses.items() if h.known)
 
 
+def _seen_situations(
+    context: SamplingContext, hypotheses: dict[str, ActionHypothesis]
+) -> SeenSituations:
+    """The situations tried so far, kin actions (kin.py) counted as one."""
+    known = {name: h.effect for name, h in hypotheses.items() if h.known}
+    classes = {
+        name: min((name, *others)) for name, others in kin_of(context.skeleton, known).items()
+    }
+    constants = frozenset(c.name for c in context.skeleton.constants)
+    return SeenSituations(context.transitions, classes, constants)
+
+
+NewStep = Callable[[frozenset[Atom], GroundAction, frozenset[Atom]], bool]
+
+
 def _path_to_novelty(
-    simulator: Simulator, start: frozenset[Atom], seen: set[frozenset[Atom]], known: frozenset[str]
+    simulator: Simulator, start: frozenset[Atom], is_new: NewStep, known: frozenset[str]
 ) -> tuple[GroundAction, ...]:
     """Breadth-first, by the actions seen to succeed as the believed domain has them: the
-    shortest path to a state never seen (empty when none is near enough)."""
+    shortest path whose last step ``is_new`` (state, action, the state it leads to); empty
+    when none is near enough."""
     parents: dict[frozenset[Atom], tuple[frozenset[Atom], GroundAction] | None] = {start: None}
     frontier = [start]
     expanded = 0
@@ -269,16 +305,16 @@ def _path_to_novelty(
                 if action.name not in known:
                     continue
                 after = simulator.apply(state, action)
-                if after in parents:
-                    continue
-                parents[after] = (state, action)
-                if after not in seen:
-                    path: list[GroundAction] = []
-                    node: frozenset[Atom] = after
+                if is_new(state, action, after):
+                    path: list[GroundAction] = [action]
+                    node: frozenset[Atom] = state
                     while (link := parents[node]) is not None:
                         node, step = link
                         path.append(step)
                     return tuple(reversed(path))
+                if after in parents:
+                    continue
+                parents[after] = (state, action)
                 following.append(after)
         frontier = following
     return ()

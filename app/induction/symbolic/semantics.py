@@ -21,7 +21,7 @@ Safe action model learning (SAM) style, extended to what PSALM-V's connectors al
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from app.induction.evidence import Transition
 from app.induction.lifting import (
@@ -34,6 +34,8 @@ from app.induction.lifting import (
     lifted_atoms,
     literal_value,
 )
+from app.induction.symbolic.kin import distinctive, kin_of
+from app.induction.symbolic.witness import witnessed_condition
 from app.pddl.model import (
     Action,
     Add,
@@ -140,6 +142,17 @@ def propose_semantics(
         a.name: learn_action(skeleton, a, by_action[a.name], objects, caps, mirrors)
         for a in skeleton.actions
     }
+    known = {name: h.effect for name, h in hypotheses.items() if h.known}
+    for name, others in kin_of(skeleton, known).items():
+        if others:
+            # What a kin action was seen to do, this one does too (see kin.py).
+            pooled = [t for n in (name, *others) for t in by_action[n] if t.succeeded]
+            action = skeleton.action(name)
+            # What tells the kin apart (up's (up ?from ?to)) tells nothing about an effect.
+            group = {n: hypotheses[n].kept for n in (name, *others)}
+            avoid = distinctive(skeleton, name, group)
+            effects, notes = _learn_effects(skeleton, action, pooled, objects, caps, avoid)
+            hypotheses[name] = replace(hypotheses[name], effect=tuple(effects), notes=tuple(notes))
     actions = {
         name: Action(
             name,
@@ -351,6 +364,15 @@ def never_seen_false(
 # --------------------------------------------------------------------------- effects
 
 
+@dataclass(frozen=True)
+class _Scope:
+    """What effect conditions may be built from: the objects a quantified variable ranges
+    over, and literals none may use."""
+
+    objects: Mapping[str, tuple[str, ...]]
+    avoid: frozenset[Literal] = frozenset()
+
+
 @dataclass
 class _Cases:
     """Instances of one lifted effect atom: where it became true/false or stayed."""
@@ -367,7 +389,10 @@ def _learn_effects(
     successes: list[Transition],
     objects: Mapping[str, tuple[str, ...]],
     caps: Capabilities,
+    avoid: frozenset[Literal] = frozenset(),
 ) -> tuple[list[Effect], list[str]]:
+    """``avoid``: literals no effect condition may use."""
+    scope = _Scope(objects, avoid)
     terms = action_terms(domain, action)
     effects: list[Effect] = []
     notes: list[str] = []
@@ -381,7 +406,7 @@ def _learn_effects(
         cases = _cases(atom, action, successes, {})
         if learned and constants.intersection(atom.args):
             cases = _unexplained(atom, action, cases, learned)
-        found = _effects_for(domain, action, atom, cases, caps, terms, (), notes)
+        found = _effects_for(domain, action, atom, cases, caps, terms, (), notes, scope)
         learned[atom] = found
     effects += [e for atom in atoms for e in learned[atom]]
     if caps.conditional:
@@ -393,7 +418,7 @@ def _learn_effects(
                 for name in ("became_true", "stayed_false", "became_false", "stayed_true"):
                     getattr(cases, name).extend(getattr(c, name))
             effects += _effects_for(
-                domain, action, atom, cases, caps, (*terms, qvar), (qvar,), notes
+                domain, action, atom, cases, caps, (*terms, qvar), (qvar,), notes, scope
             )
     return effects, notes
 
@@ -480,6 +505,7 @@ def _effects_for(
     terms: tuple[TypedName, ...],
     qvars: tuple[TypedName, ...],
     notes: list[str],
+    scope: _Scope,
 ) -> list[Effect]:
     out: list[Effect] = []
     for positive, negative, make in (
@@ -493,7 +519,9 @@ def _effects_for(
         kind = make.__name__.lower()
         if negative or qvars:
             condition = (
-                _condition(domain, terms, positive, negative, caps) if caps.conditional else None
+                _condition(domain, terms, positive, negative, caps, scope.avoid)
+                if caps.conditional
+                else None
             )
             if condition == [] and qvars:
                 # Nothing seen the effect spare any object: "every object" would claim more
@@ -507,6 +535,22 @@ def _effects_for(
                     f"{len(positive) + len(negative)} successes went otherwise"
                 )
                 condition = []
+            if condition is None and caps.conditional and not qvars:
+                # Perhaps some other object decides it (RTFM's helmet for the win).
+                found = witnessed_condition(
+                    domain,
+                    terms,
+                    QVAR,
+                    positive,
+                    negative,
+                    scope.objects,
+                    negated=caps.negative,
+                    avoid=scope.avoid,
+                )
+                if found is not None:
+                    qvar, literals = found
+                    out.append(ForallEffect((qvar,), When(_conjunction(literals), effect)))
+                    continue
             if condition is None:
                 why = "no condition separates the cases" if caps.conditional else "needs a when"
                 notes.append(f"{kind} {atom} only sometimes: {why}")
@@ -535,12 +579,14 @@ def _condition(
     positive: list[tuple[Transition, dict[str, str]]],
     negative: list[tuple[Transition, dict[str, str]]],
     caps: Capabilities,
+    avoid: frozenset[Literal] = frozenset(),
 ) -> list[Literal] | None:
     """Greedy set cover: literals true in every positive case excluding every negative."""
     atoms = lifted_atoms(domain, terms)
     literals = [Literal(a) for a in atoms]
     if caps.negative:
         literals += [Literal(a, positive=False) for a in atoms]
+    literals = [lit for lit in literals if lit not in avoid]
 
     def value(lit: Literal, case: tuple[Transition, dict[str, str]]) -> bool | None:
         t, b = case

@@ -1,0 +1,86 @@
+"""Kin actions: actions that do the same thing to their arguments, so that what one of them
+was seen to do teaches the others.
+
+RTFM's ``up``, ``down``, ``left`` and ``right`` differ only in the direction their
+precondition reads: stepping onto a helmet puts it on whichever way the agent came. Learned
+one by one, each move must step onto a helmet (and meet the dragon) itself before its model
+says so; a learner that reads the four as one move learns that from the first. The test is
+structural and seen, not named: the same parameter types in the same order, the same
+unconditional add effects over them (position for position) and deletes that do not
+disagree, learned from each action's own successes. Only effects are pooled; each action
+keeps its own preconditions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from app.induction.lifting import Literal
+from app.pddl.model import Action, Add, Atom, Delete, Domain, Effect, is_variable
+
+__all__ = ["distinctive", "kin_of"]
+
+
+def kin_of(skeleton: Domain, adds: Mapping[str, tuple[Effect, ...]]) -> dict[str, tuple[str, ...]]:
+    """For each action in ``adds`` (those seen to succeed, with their learned effects), the
+    other actions whose successes may be read as its own: the same parameter types, the
+    same unconditional adds, and unconditional deletes of which one action's are the
+    other's or part of them (up has seen a helmet taken from the cell it stepped onto, down
+    not yet). Untyped logistics' fly-airplane adds what unload does, ``(at ?x0 ?x2)``, but
+    deletes ``(at ?x0 ?x1)`` where unload deletes ``(in ?x0 ?x1)``: no kin. Actions with no
+    unconditional add effect have no kin: nothing they were seen to do ties them to another."""
+    shape: dict[str, tuple[tuple[tuple[str, ...], ...], frozenset[Atom], frozenset[Atom]]] = {}
+    for name, effects in adds.items():
+        action = skeleton.action(name)
+        made = _positional(action, effects, Add)
+        if made:
+            types = tuple(p.types for p in action.parameters)
+            shape[name] = (types, made, _positional(action, effects, Delete))
+    return {
+        name: tuple(o for o in sorted(shape) if o != name and _alike(shape[name], shape[o]))
+        for name in shape
+    }
+
+
+def _alike(
+    a: tuple[tuple[tuple[str, ...], ...], frozenset[Atom], frozenset[Atom]],
+    b: tuple[tuple[tuple[str, ...], ...], frozenset[Atom], frozenset[Atom]],
+) -> bool:
+    return a[:2] == b[:2] and (a[2] <= b[2] or b[2] <= a[2])
+
+
+def distinctive(
+    skeleton: Domain, name: str, kept: Mapping[str, tuple[Literal, ...]]
+) -> frozenset[Literal]:
+    """The literals, over ``name``'s parameters and in both polarities, that some member of
+    the kin group ``kept`` (each member's precondition literals) holds and another does not:
+    what tells the kin apart (up's ``(up ?from ?to)``), and so no condition of an effect they
+    share."""
+    positional = [
+        frozenset(_renamed(lit, _positions(skeleton.action(n))) for lit in lits)
+        for n, lits in kept.items()
+    ]
+    differing = frozenset().union(*positional) - frozenset.intersection(*positional)
+    back = {v: k for k, v in _positions(skeleton.action(name)).items()}
+    found = {_renamed(lit, back) for lit in differing}
+    return frozenset(found | {lit.negated() for lit in found})
+
+
+def _positions(action: Action) -> dict[str, str]:
+    return {p.name: f"?x{i}" for i, p in enumerate(action.parameters)}
+
+
+def _rename(atom: Atom, names: Mapping[str, str]) -> Atom:
+    return Atom(atom.predicate, tuple(names.get(a, a) if is_variable(a) else a for a in atom.args))
+
+
+def _renamed(literal: Literal, names: Mapping[str, str]) -> Literal:
+    return Literal(_rename(literal.atom, names), literal.positive, literal.equality)
+
+
+def _positional(
+    action: Action, effects: tuple[Effect, ...], kind: type[Add | Delete]
+) -> frozenset[Atom]:
+    """The unconditional adds (or deletes), each parameter renamed by its position."""
+    names = _positions(action)
+    return frozenset(_rename(e.atom, names) for e in effects if isinstance(e, kind))

@@ -1,0 +1,117 @@
+"""Conditions with a witness: an effect that happens when *some* object stands in the right
+relation, which no condition over the action's own terms can say.
+
+RTFM's win is the example: stepping onto the dragon sets ``(won)`` when the helmet worn
+beats it, and the helmet is no parameter of the move. Seen once won and once lost, no
+literal over the move's cells and the dragon tells the two apart; "some ?h is worn and
+beats the dragon" does. PDDL says it as ``(forall (?h) (when (and (wearing ?h) (beats ?h
+g) ...) (won)))``: the effect fires when some object satisfies the condition.
+
+The search is the greedy set cover of the plain condition, over witness sets: each case
+keeps the objects for which every chosen literal holds; a positive case must keep one, a
+negative case is excluded once it keeps none.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+from app.induction.evidence import Transition
+from app.induction.lifting import Literal, lifted_atoms, literal_value
+from app.pddl.model import Atom, Domain, TypedName
+
+__all__ = ["MAX_WORK", "witnessed_condition"]
+
+# Literal evaluations one search may make over all types (literals x cases x objects, per
+# type): it runs on every proposal, so a large task skips it rather than slow every step.
+MAX_WORK = 200_000
+
+Case = tuple[Transition, dict[str, str]]
+
+
+def witnessed_condition(
+    domain: Domain,
+    terms: tuple[TypedName, ...],
+    qvar: str,
+    positive: Sequence[Case],
+    negative: Sequence[Case],
+    objects: Mapping[str, tuple[str, ...]],
+    *,
+    negated: bool = False,
+    avoid: frozenset[Literal] = frozenset(),
+) -> tuple[TypedName, list[Literal]] | None:
+    """The quantified variable and a condition that holds for some object before every
+    positive case and for none before any negative one, using that variable; ``None``
+    when no type's objects give one. ``negated``: negative literals may be used;
+    ``avoid``: literals the condition may not use."""
+    plain = [lit for lit in _literals(lifted_atoms(domain, terms), negated) if lit not in avoid]
+    budget = MAX_WORK
+    for qtype in sorted(objects):
+        pool = objects[qtype]
+        var = TypedName(qvar, (qtype,))
+        named = _literals(lifted_atoms(domain, (*terms, var), must_use=frozenset({qvar})), negated)
+        literals = plain + named
+        if not pool or not named:
+            continue
+        work = len(literals) * (len(positive) + len(negative)) * len(pool)
+        if work > budget:
+            continue
+        budget -= work
+        chosen = _cover(literals, qvar, positive, negative, pool)
+        if chosen is not None and any(lit in named for lit in chosen):
+            return var, chosen
+    return None
+
+
+def _literals(atoms: Sequence[Atom], negated: bool) -> list[Literal]:
+    found = [Literal(a) for a in atoms]
+    return found + [Literal(a, positive=False) for a in atoms] if negated else found
+
+
+def _cover(
+    literals: list[Literal],
+    qvar: str,
+    positive: Sequence[Case],
+    negative: Sequence[Case],
+    pool: tuple[str, ...],
+) -> list[Literal] | None:
+    def witnesses(lit: Literal, case: Case) -> frozenset[str]:
+        # Not an argument of the call: a witness that is one would only restate a literal
+        # over a parameter (the cell the agent came from, to say which way it moved).
+        t, b = case
+        return frozenset(
+            o
+            for o in pool
+            if o not in t.action.args
+            and literal_value(lit, {**b, qvar: o}, t.before.true_atoms, t.before.hidden)
+            is not False
+        )
+
+    everyone = frozenset(pool)
+    kept_pos = [everyone for _ in positive]
+    kept_neg = [everyone for _ in negative]
+    chosen: list[Literal] = []
+    while any(kept_neg):
+        best: tuple[tuple[int, int], Literal, list[frozenset[str]], list[frozenset[str]]] | None
+        best = None
+        left = sum(len(w) for w in kept_neg)
+        for lit in literals:
+            if lit in chosen:
+                continue
+            pos = [w & witnesses(lit, c) for w, c in zip(kept_pos, positive, strict=True)]
+            if not all(pos):
+                continue  # a positive case would lose its last witness
+            neg = [
+                w & witnesses(lit, c) if w else w for w, c in zip(kept_neg, negative, strict=True)
+            ]
+            remaining = sum(len(w) for w in neg)
+            if remaining == left:
+                continue  # excludes no witness of any negative case
+            key = (sum(1 for w in neg if not w), -remaining)
+            if best is None or key > best[0]:
+                best = (key, lit, pos, neg)
+        if best is None:
+            return None
+        _, lit, kept_pos, kept_neg = best
+        chosen.append(lit)
+    return chosen
