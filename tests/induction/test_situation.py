@@ -42,7 +42,9 @@ def test_which_helmet_is_worn_at_the_dragon_matters_by_what_it_beats() -> None:
     with_h1 = of(state("(at c4)", "(wearing h1)"), "c4", "c5")
     with_h2 = of(state("(at c4)", "(wearing h2)"), "c4", "c5")
     bare = of(state("(at c4)"), "c4", "c5")
-    assert len({with_h1, with_h2, bare}) == 3
+    assert with_h1 != with_h2 and with_h1 != bare
+    # h2 beats nothing here: nothing ties it to the move, so wearing it is as wearing none.
+    assert with_h2 == bare
     # The helmet that beats the dragon, worn: its profile names both facts.
     assert frozenset({atom("(wearing ?q)"), atom("(beats ?q g)")}) in with_h1[1]
 

@@ -6,13 +6,14 @@ not), so a walk to the nearest unseen state wanders. What a move can teach depen
 it steps onto: an empty cell, a helmet, the dragon with this helmet worn or that. A
 situation is the state lifted around the grounding: the atoms over its arguments and the
 domain's constants (arguments renamed by position, so kin actions share situations), and,
-for each other object tied to those by some atom (or with a changing fact of its own), the
-set of its atoms over them and itself (its *profile*, the object renamed ``?q``). A worn
-helmet that beats the dragon has the profile ``{(wearing ?q), (beats ?q g)}``; stepping
-onto the dragon with it is a situation no loss has shown. Profiles of static atoms only
-(a neighbouring cell's adjacency, a helmet lying elsewhere and what it beats) are left out:
-they tell where the grounding stands on the map, and every corner of the map would
-otherwise be a new situation.
+for each other object tied to those by some atom, the set of its atoms over them and itself
+(its *profile*, the object renamed ``?q``). A worn helmet that beats the dragon has the
+profile ``{(wearing ?q), (beats ?q g)}``; stepping onto the dragon with it is a situation
+no loss has shown. Profiles of static atoms only (a neighbouring cell's adjacency, a helmet
+lying elsewhere and what it beats) are left out: they tell where the grounding stands on
+the map, and every corner of the map would otherwise be a new situation. A helmet worn
+that beats nothing here has no tie to the move: wearing it or none is one case (counting
+such objects too, RTFM's mean NES on seeds 0-6 was 210, not 132).
 """
 
 from __future__ import annotations
@@ -38,17 +39,11 @@ class StateIndex:
         self.fluents = fluents
         self.by_object: dict[str, list[Atom]] = {}
         self.nullary: list[Atom] = []
-        # Objects with a changing fact of their own (a helmet worn): what they are may
-        # matter wherever the grounding stands.
-        self.loners: set[str] = set()
         for atom in state:
             if not atom.args:
                 self.nullary.append(atom)
-            objects = set(atom.args)
-            for obj in objects:
+            for obj in set(atom.args):
                 self.by_object.setdefault(obj, []).append(atom)
-            if len(objects) == 1 and atom.predicate in fluents:
-                self.loners |= objects
 
 
 def situation(index: StateIndex, args: tuple[str, ...]) -> Situation:
@@ -59,7 +54,7 @@ def situation(index: StateIndex, args: tuple[str, ...]) -> Situation:
     for c in index.constants:
         names.setdefault(c, c)
     local: set[Atom] = set(index.nullary)
-    others = {obj for obj in index.loners if obj not in names}
+    others: set[str] = set()
     for anchor in names:
         for atom in index.by_object.get(anchor, ()):
             outside = {a for a in atom.args if a not in names}
