@@ -132,11 +132,19 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
 
     blocking = True  # an untried action that failed twice here waits for a new state
 
-    situations = _seen_situations(context, hypotheses)
+    # Under a partial view a past case looks new whenever a fact of it was hidden, so there
+    # novelty stays a state never seen (a 20% mask cost grid and gripper their goals).
+    observed = not any(s.hidden for t in context.transitions for s in (t.before, t.after))
+    situations = _seen_situations(context, hypotheses) if observed else None
 
     def novel(action: GroundAction) -> bool:
-        """Applicable, and in a kind of case not seen before (see situation.py)."""
-        return simulator.is_applicable(state, action) and situations.is_new(state, action)
+        """Applicable, and in a kind of case not seen before (see situation.py) or, under a
+        partial view, leading to a state never seen."""
+        if not simulator.is_applicable(state, action):
+            return False
+        if situations is None:
+            return simulator.apply(state, action) not in seen
+        return situations.is_new(state, action)
 
     def best_here() -> tuple[GroundAction, bool, int] | None:
         return _best_action(
@@ -164,18 +172,20 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
             # and grounding it in every state costs millions of matches in a large task.
             learned = learned_only(likely, known)
             walker = Simulator(learned, context.problem)
-            new_case: NewStep = lambda here, a, _: situations.is_new(here, a)  # noqa: E731
-            path = _path_to_novelty(walker, state, new_case, known)
-            start = context.initial
-            if (
-                not path
-                and start is not None
-                and start != state
-                and _path_to_novelty(walker, start, new_case, known)
-            ):
-                # Nothing new within reach, but from the initial state there is (RTFM after
-                # the helmet that beats the dragon was swapped away): reset.
-                return Trajectory((), "explore", "a new case is within reach after a reset")
+            path: tuple[GroundAction, ...] = ()
+            if situations is not None:
+                new_case: NewStep = lambda here, a, _: situations.is_new(here, a)  # noqa: E731
+                path = _path_to_novelty(walker, state, new_case, known)
+                start = context.initial
+                if (
+                    not path
+                    and start is not None
+                    and start != state
+                    and _path_to_novelty(walker, start, new_case, known)
+                ):
+                    # Nothing new within reach, but from the initial state there is (RTFM
+                    # after the helmet that beats the dragon was swapped away): reset.
+                    return Trajectory((), "explore", "a new case is within reach after a reset")
             path = path or _path_to_novelty(
                 walker, state, lambda _, __, after: after not in seen, known
             )
