@@ -39,8 +39,9 @@ flattened; double negations removed; equality terms sorted; ``imply true b`` is 
 identical literals deduplicated; empty ``and``/``or`` and action costs (``increase``) dropped;
 a ``when`` with an empty condition is unconditional; ``when c (when d e)`` becomes
 ``when (and c d) e`` and ``when c (forall v e)`` becomes ``forall v (when c e)``. A connector
-is identified as above: across proposals, the k-th quantifier over the same variables under
-one parent is the same node, whatever its body, so the literals of its body keep their beliefs
+is identified as above: across proposals, the k-th quantifier of a precondition over the same
+variables under one parent, and the universal effect over the same variables under one
+parent, is the same node whatever its body, so the literals of its body keep their beliefs
 while the body changes.
 """
 

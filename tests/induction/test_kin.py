@@ -99,8 +99,43 @@ def test_actions_that_add_different_things_are_no_kin() -> None:
 def test_what_tells_kin_apart_is_distinctive_in_both_polarities() -> None:
     up, down = (Literal(Atom(n, ("?from", "?to"))) for n in ("up", "down"))
     at = Literal(Atom("at", ("?from",)))
-    found = distinctive(DOMAIN, "up", {"up": (at, up), "down": (at, down)})
+    wall = Literal(Atom("wall", ("?to",)))  # kept by up, never seen false by down: usable
+    evidence = {"up": ((at, up, wall), (down,)), "down": ((at, down), (up,))}
+    found = distinctive(DOMAIN, "up", evidence)
     assert found == {up, down, up.negated(), down.negated()}
+
+
+def test_a_witness_condition_holds_for_no_object_before_a_case_without_the_effect() -> None:
+    # (won) after a step while some cell off the way is lit; not after a step onto a lit
+    # cell. "(forall ?q0 (when (lit ?q0) (won)))" would claim a win there too (the forall
+    # ranges over the call's own cells as well), so no witness condition is proposed.
+    lit = parse_domain(
+        """
+        (define (domain lamps)
+          (:requirements :typing :conditional-effects)
+          (:types cell)
+          (:predicates (at ?c - cell) (lit ?c - cell) (won))
+          (:action step :parameters (?from ?to - cell)))
+        """
+    )
+
+    def step(src: str, dst: str, before: list[str], won: bool) -> Transition:
+        b = frozenset(atom(t) for t in (f"(at {src})", *before))
+        a = (
+            (b - {atom(f"(at {src})")})
+            | {atom(f"(at {dst})")}
+            | ({atom("(won)")} if won else set())
+        )
+        return Transition(GroundAction("step", (src, dst)), Snapshot(b), Snapshot(a))
+
+    transitions = [
+        step("c1", "c2", ["(lit c3)"], won=True),
+        step("c1", "c4", ["(lit c4)"], won=False),
+        step("c1", "c2", [], won=False),
+    ]
+    cells = {"cell": ("c1", "c2", "c3", "c4")}
+    effects = propose_semantics(lit, transitions, cells).actions["step"].effect.parts  # type: ignore[attr-defined]
+    assert not any(isinstance(e, ForallEffect) for e in effects)
 
 
 def test_a_win_decided_by_the_helmet_worn_is_said_with_a_witness() -> None:
@@ -153,3 +188,11 @@ def test_the_same_adds_with_deletes_that_disagree_are_no_kin() -> None:
         "fly": (Add(at("?plane", "?to")), Delete(at("?plane", "?from"))),
     }
     assert kin_of(logistics, effects) == {"unload": ("drop",), "drop": ("unload",), "fly": ()}
+    # Deletes {}, {p} and {q}: each of the last two is alike with the first, not with each
+    # other, so there is no group at all (the sampler and the learner would disagree on it).
+    shaky = {
+        "unload": (Add(at("?obj", "?loc")),),
+        "drop": (Add(at("?obj", "?loc")), Delete(inside("?obj", "?truck"))),
+        "fly": (Add(at("?plane", "?to")), Delete(at("?plane", "?from"))),
+    }
+    assert kin_of(logistics, shaky) == {"unload": (), "drop": (), "fly": ()}

@@ -13,7 +13,7 @@ keeps its own preconditions.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 from app.induction.lifting import Literal
 from app.pddl.model import Action, Add, Atom, Delete, Domain, Effect, is_variable
@@ -36,10 +36,23 @@ def kin_of(skeleton: Domain, adds: Mapping[str, tuple[Effect, ...]]) -> dict[str
         if made:
             types = tuple(p.types for p in action.parameters)
             shape[name] = (types, made, _positional(action, effects, Delete))
-    return {
-        name: tuple(o for o in sorted(shape) if o != name and _alike(shape[name], shape[o]))
-        for name in shape
-    }
+    kin: dict[str, tuple[str, ...]] = {}
+    for name in sorted(shape):
+        if name in kin:
+            continue
+        # The connected group, kept only where every two members are alike (deletes {},
+        # {p} and {q} make none): every member then reads the same group.
+        group, frontier = {name}, [name]
+        while frontier:
+            a = frontier.pop()
+            for b in shape:
+                if b not in group and _alike(shape[a], shape[b]):
+                    group.add(b)
+                    frontier.append(b)
+        whole = all(_alike(shape[a], shape[b]) for a in group for b in group)
+        for member in group:
+            kin[member] = tuple(sorted(group - {member})) if whole else ()
+    return kin
 
 
 def _alike(
@@ -50,19 +63,20 @@ def _alike(
 
 
 def distinctive(
-    skeleton: Domain, name: str, kept: Mapping[str, tuple[Literal, ...]]
+    skeleton: Domain, name: str, evidence: Mapping[str, tuple[Sequence[Literal], Sequence[Literal]]]
 ) -> frozenset[Literal]:
-    """The literals, over ``name``'s parameters and in both polarities, that some member of
-    the kin group ``kept`` (each member's precondition literals) holds and another does not:
-    what tells the kin apart (up's ``(up ?from ?to)``), and so no condition of an effect they
-    share."""
-    positional = [
-        frozenset(_renamed(lit, _positions(skeleton.action(n))) for lit in lits)
-        for n, lits in kept.items()
-    ]
-    differing = frozenset().union(*positional) - frozenset.intersection(*positional)
+    """The literals, over ``name``'s parameters and in both polarities, that one member of
+    the kin group holds before every success and another was seen without (``evidence``:
+    each member's kept and ruled-out precondition literals): what tells the kin apart (up's
+    ``(up ?from ?to)``, false before every success of down), and so no condition of an
+    effect they share. A literal one member merely has not yet seen false stays usable."""
+    kept, ruled_out = set(), set()
+    for n, (holds, seen_false) in evidence.items():
+        names = _positions(skeleton.action(n))
+        kept |= {_renamed(lit, names) for lit in holds}
+        ruled_out |= {_renamed(lit, names) for lit in seen_false}
     back = {v: k for k, v in _positions(skeleton.action(name)).items()}
-    found = {_renamed(lit, back) for lit in differing}
+    found = {_renamed(lit, back) for lit in kept & ruled_out}
     return frozenset(found | {lit.negated() for lit in found})
 
 

@@ -173,6 +173,7 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
             learned = learned_only(likely, known)
             walker = Simulator(learned, context.problem)
             path: tuple[GroundAction, ...] = ()
+            why = "to the nearest state never seen"
             if situations is not None:
                 new_case: NewStep = lambda here, a, _: situations.is_new(here, a)  # noqa: E731
                 path = _path_to_novelty(walker, state, new_case, known)
@@ -186,11 +187,10 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
                     # Nothing new within reach, but from the initial state there is (RTFM
                     # after the helmet that beats the dragon was swapped away): reset.
                     return Trajectory((), "explore", "a new case is within reach after a reset")
-            path = path or _path_to_novelty(
-                walker, state, lambda _, __, after: after not in seen, known
-            )
+                why = "to the nearest case never seen" if path else why
+            path = path or _path_to_novelty(walker, state, _unseen_state(seen, state), known)
             if path:
-                return Trajectory(path, "explore", "to the nearest state never seen")
+                return Trajectory(path, "explore", why)
             # What is known reaches no new state (within the search's limit), so what is
             # blocked here stays blocked wherever the walk goes: from now on try it anyway
             # (tpp's load after the only buy, two states apart).
@@ -199,6 +199,8 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
             if unblocked is not None and unblocked[2] > TIER_KNOWN:
                 action, predictable, _ = unblocked
         chosen.append(action)
+        if situations is not None:
+            situations.mark(state, action)  # once in a walk is enough to learn from it
         if not predictable or not simulator.is_applicable(state, action):
             break
         state = simulator.apply(state, action)
@@ -296,6 +298,11 @@ def _seen_situations(
 
 
 NewStep = Callable[[frozenset[Atom], GroundAction, frozenset[Atom]], bool]
+
+
+def _unseen_state(seen: set[frozenset[Atom]], start: frozenset[Atom]) -> NewStep:
+    """A step to a state never seen (a way back to where the walk starts is none)."""
+    return lambda _, __, after: after not in seen and after != start
 
 
 def _path_to_novelty(

@@ -149,7 +149,7 @@ def propose_semantics(
             pooled = [t for n in (name, *others) for t in by_action[n] if t.succeeded]
             action = skeleton.action(name)
             # What tells the kin apart (up's (up ?from ?to)) tells nothing about an effect.
-            group = {n: hypotheses[n].kept for n in (name, *others)}
+            group = {n: (hypotheses[n].kept, hypotheses[n].ruled_out) for n in (name, *others)}
             avoid = distinctive(skeleton, name, group)
             effects, notes = _learn_effects(skeleton, action, pooled, objects, caps, avoid)
             hypotheses[name] = replace(hypotheses[name], effect=tuple(effects), notes=tuple(notes))

@@ -25,7 +25,9 @@ from app.pddl.model import Atom, GroundAction
 
 __all__ = ["SeenSituations", "Situation", "StateIndex", "situation"]
 
-Situation = tuple[frozenset[Atom], frozenset[frozenset[Atom]]]
+# The lifted atoms, the profiles, and which argument repeats which (as (c1, c1) against
+# (c1, c2): a repeated object is renamed once, so the atoms alone would not tell them apart).
+Situation = tuple[frozenset[Atom], frozenset[frozenset[Atom]], tuple[int, ...]]
 WITNESS = "?q"
 
 
@@ -71,7 +73,7 @@ def situation(index: StateIndex, args: tuple[str, ...]) -> Situation:
         ]
         if any(atom.predicate in index.fluents for atom in around):
             profiles.add(frozenset(_lift(atom, {**names, obj: WITNESS}) for atom in around))
-    return frozenset(local), frozenset(profiles)
+    return frozenset(local), frozenset(profiles), tuple(args.index(a) for a in args)
 
 
 def _lift(atom: Atom, names: dict[str, str]) -> Atom:
@@ -99,8 +101,12 @@ class SeenSituations:
     def is_new(self, state: frozenset[Atom], action: GroundAction) -> bool:
         return self._of(state, action) not in self.seen
 
+    def mark(self, state: frozenset[Atom], action: GroundAction) -> None:
+        """Count the grounding in ``state`` as seen (a step already planned)."""
+        self.seen.add(self._of(state, action))
+
     def _of(self, state: frozenset[Atom], action: GroundAction) -> tuple[str, Situation]:
-        key = (state, action, self.fluents)
+        key = (state, action, self.fluents, self.constants)
         found = _SITUATIONS.get(key)
         if found is None:
             index = self._indexes.get(state)
@@ -113,6 +119,9 @@ class SeenSituations:
         return self.classes.get(action.name, action.name), found
 
 
-# Situations of past transitions, computed once: every exploration call reads them all.
+# Situations computed so far (past transitions, which every exploration call reads again,
+# and the searches' queries), until the cache is full and starts over.
 SITUATION_CACHE = 50_000
-_SITUATIONS: dict[tuple[frozenset[Atom], GroundAction, frozenset[str]], Situation] = {}
+_SITUATIONS: dict[
+    tuple[frozenset[Atom], GroundAction, frozenset[str], frozenset[str]], Situation
+] = {}

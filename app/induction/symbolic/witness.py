@@ -75,18 +75,22 @@ def _cover(
     negative: Sequence[Case],
     pool: tuple[str, ...],
 ) -> list[Literal] | None:
-    def witnesses(lit: Literal, case: Case) -> frozenset[str]:
-        # Not an argument of the call: a witness that is one would only restate a literal
-        # over a parameter (the cell the agent came from, to say which way it moved).
+    def witnesses(lit: Literal, case: Case, arguments: bool) -> frozenset[str]:
         t, b = case
         return frozenset(
             o
             for o in pool
-            if o not in t.action.args
+            if (arguments or o not in t.action.args)
             and literal_value(lit, {**b, qvar: o}, t.before.true_atoms, t.before.hidden)
             is not False
         )
 
+    # Each case's witnesses per literal, computed once for all rounds. A positive case needs
+    # one that is no argument of the call (one that is would only restate a literal over a
+    # parameter: the cell the agent came from, to say which way it moved); a negative case
+    # must keep none, arguments included, as the universal effect ranges over every object.
+    pos_sets = {lit: [witnesses(lit, c, False) for c in positive] for lit in literals}
+    neg_sets = {lit: [witnesses(lit, c, True) for c in negative] for lit in literals}
     everyone = frozenset(pool)
     kept_pos = [everyone for _ in positive]
     kept_neg = [everyone for _ in negative]
@@ -98,12 +102,10 @@ def _cover(
         for lit in literals:
             if lit in chosen:
                 continue
-            pos = [w & witnesses(lit, c) for w, c in zip(kept_pos, positive, strict=True)]
+            pos = [w & x for w, x in zip(kept_pos, pos_sets[lit], strict=True)]
             if not all(pos):
                 continue  # a positive case would lose its last witness
-            neg = [
-                w & witnesses(lit, c) if w else w for w, c in zip(kept_neg, negative, strict=True)
-            ]
+            neg = [w & x for w, x in zip(kept_neg, neg_sets[lit], strict=True)]
             remaining = sum(len(w) for w in neg)
             if remaining == left:
                 continue  # excludes no witness of any negative case
