@@ -59,9 +59,3 @@ def test_kin_share_what_they_have_seen() -> None:
     assert not as_kin.is_new(before, left)
     assert alone.is_new(before, left)
     assert not alone.is_new(state("(at c2)"), GroundAction("right", ("c2", "c3")))
-
-
-def test_a_repeated_argument_is_another_case() -> None:
-    # A repeated object is renamed once, so the atoms alone might match another grounding's.
-    s = state("(at c1)")
-    assert of(s, "c1", "c1")[2] == (0, 0) and of(s, "c3", "c4")[2] == (0, 1)

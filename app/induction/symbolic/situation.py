@@ -25,9 +25,11 @@ from app.pddl.model import Atom, GroundAction
 
 __all__ = ["SeenSituations", "Situation", "StateIndex", "situation"]
 
-# The lifted atoms, the profiles, and which argument repeats which (as (c1, c1) against
-# (c1, c2): a repeated object is renamed once, so the atoms alone would not tell them apart).
-Situation = tuple[frozenset[Atom], frozenset[frozenset[Atom]], tuple[int, ...]]
+# The lifted atoms and the profiles. A repeated argument is renamed once, so (c1, c1) may
+# look like (c1, c2): kept so, as repeated objects are rarely what an action needs (with
+# the repetition made part of a situation, alfred walked to such groundings and missed its
+# goal in 500 steps, reached at NES 80 without).
+Situation = tuple[frozenset[Atom], frozenset[frozenset[Atom]]]
 WITNESS = "?q"
 
 
@@ -73,7 +75,7 @@ def situation(index: StateIndex, args: tuple[str, ...]) -> Situation:
         ]
         if any(atom.predicate in index.fluents for atom in around):
             profiles.add(frozenset(_lift(atom, {**names, obj: WITNESS}) for atom in around))
-    return frozenset(local), frozenset(profiles), tuple(args.index(a) for a in args)
+    return frozenset(local), frozenset(profiles)
 
 
 def _lift(atom: Atom, names: dict[str, str]) -> Atom:
