@@ -9,7 +9,7 @@ true, false, or unknown when the environment hid that atom.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from itertools import permutations, product
 from typing import TYPE_CHECKING
@@ -95,14 +95,17 @@ def action_terms(domain: Domain, action: Action) -> tuple[TypedName, ...]:
     return (*action.parameters, *domain.constants)
 
 
+def literals_of(atoms: Sequence[Atom], *, negative: bool) -> list[Literal]:
+    """Each atom as a literal, then (if ``negative``) each atom's negation."""
+    found = [Literal(a) for a in atoms]
+    return found + [Literal(a, positive=False) for a in atoms] if negative else found
+
+
 def candidate_literals(
     domain: Domain, action: Action, *, negative: bool, equality: bool
 ) -> list[Literal]:
     """The precondition hypothesis space of ``action`` allowed by the requirements."""
-    atoms = lifted_atoms(domain, action_terms(domain, action))
-    literals = [Literal(a) for a in atoms]
-    if negative:
-        literals += [Literal(a, positive=False) for a in atoms]
+    literals = literals_of(lifted_atoms(domain, action_terms(domain, action)), negative=negative)
     if equality:
         hierarchy = domain.type_hierarchy
         for a, b in permutations(action.parameters, 2):

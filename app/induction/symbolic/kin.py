@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from app.induction.lifting import Literal
-from app.pddl.model import Action, Add, Atom, Delete, Domain, Effect, is_variable
+from app.induction.lifting import Literal, ground_atom
+from app.pddl.model import Action, Add, Atom, Delete, Domain, Effect
 
 __all__ = ["distinctive", "kin_of"]
 
@@ -84,12 +84,8 @@ def _positions(action: Action) -> dict[str, str]:
     return {p.name: f"?x{i}" for i, p in enumerate(action.parameters)}
 
 
-def _rename(atom: Atom, names: Mapping[str, str]) -> Atom:
-    return Atom(atom.predicate, tuple(names.get(a, a) if is_variable(a) else a for a in atom.args))
-
-
 def _renamed(literal: Literal, names: Mapping[str, str]) -> Literal:
-    return Literal(_rename(literal.atom, names), literal.positive, literal.equality)
+    return Literal(ground_atom(literal.atom, names), literal.positive, literal.equality)
 
 
 def _positional(
@@ -97,4 +93,4 @@ def _positional(
 ) -> frozenset[Atom]:
     """The unconditional adds (or deletes), each parameter renamed by its position."""
     names = _positions(action)
-    return frozenset(_rename(e.atom, names) for e in effects if isinstance(e, kind))
+    return frozenset(ground_atom(e.atom, names) for e in effects if isinstance(e, kind))

@@ -33,6 +33,7 @@ from app.induction.lifting import (
     ground_atom,
     lifted_atoms,
     literal_value,
+    literals_of,
 )
 from app.induction.symbolic.kin import distinctive, kin_of
 from app.induction.symbolic.witness import witnessed_condition
@@ -582,10 +583,7 @@ def _condition(
     avoid: frozenset[Literal] = frozenset(),
 ) -> list[Literal] | None:
     """Greedy set cover: literals true in every positive case excluding every negative."""
-    atoms = lifted_atoms(domain, terms)
-    literals = [Literal(a) for a in atoms]
-    if caps.negative:
-        literals += [Literal(a, positive=False) for a in atoms]
+    literals = literals_of(lifted_atoms(domain, terms), negative=caps.negative)
     literals = [lit for lit in literals if lit not in avoid]
 
     def value(lit: Literal, case: tuple[Transition, dict[str, str]]) -> bool | None:

@@ -17,8 +17,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 from app.induction.evidence import Transition
-from app.induction.lifting import Literal, lifted_atoms, literal_value
-from app.pddl.model import Atom, Domain, TypedName
+from app.induction.lifting import Literal, lifted_atoms, literal_value, literals_of
+from app.pddl.model import Domain, TypedName
 
 __all__ = ["MAX_WORK", "witnessed_condition"]
 
@@ -44,12 +44,18 @@ def witnessed_condition(
     positive case and for none before any negative one, using that variable; ``None``
     when no type's objects give one. ``negated``: negative literals may be used;
     ``avoid``: literals the condition may not use."""
-    plain = [lit for lit in _literals(lifted_atoms(domain, terms), negated) if lit not in avoid]
+    plain = [
+        lit
+        for lit in literals_of(lifted_atoms(domain, terms), negative=negated)
+        if lit not in avoid
+    ]
     budget = MAX_WORK
     for qtype in sorted(objects):
         pool = objects[qtype]
         var = TypedName(qvar, (qtype,))
-        named = _literals(lifted_atoms(domain, (*terms, var), must_use=frozenset({qvar})), negated)
+        named = literals_of(
+            lifted_atoms(domain, (*terms, var), must_use=frozenset({qvar})), negative=negated
+        )
         literals = plain + named
         if not pool or not named:
             continue
@@ -61,11 +67,6 @@ def witnessed_condition(
         if chosen is not None and any(lit in named for lit in chosen):
             return var, chosen
     return None
-
-
-def _literals(atoms: Sequence[Atom], negated: bool) -> list[Literal]:
-    found = [Literal(a) for a in atoms]
-    return found + [Literal(a, positive=False) for a in atoms] if negated else found
 
 
 def _cover(
