@@ -8,6 +8,7 @@ the paper's rule (stop at the first action that leaves the state unchanged).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 from app.envs.base import Observation
@@ -85,9 +86,20 @@ def _atoms(texts: list[str]) -> frozenset[Atom]:
 def may_be_silent_success(transition: Transition) -> bool:
     """Whether an action that changed nothing visible may still have succeeded: an object
     repeated among its arguments (an add and a delete of the same atom cancel, as moving
-    from a room to itself) or atoms hidden before or after (the change may be among them)."""
+    from a room to itself), or an atom hidden before or after that could be one of its
+    effects. An action's effects are over its arguments (and the domain's constants): a
+    hidden fact about an object it does not name is no effect of it, so under a partial
+    view not every failure is in doubt (a pick-up that failed while the apple in the closed
+    fridge was hidden is; a move that failed while that apple was hidden is not). Effects
+    quantified over other objects, or naming constants only, are not looked for."""
     if transition.succeeded:
         return False
     args = transition.action.args
-    partial = bool(transition.before.hidden or transition.after.hidden)
-    return partial or len(set(args)) < len(args)
+    return len(set(args)) < len(args) or _hides_an_effect(transition)
+
+
+@lru_cache(maxsize=1 << 16)
+def _hides_an_effect(transition: Transition) -> bool:
+    args = set(transition.action.args)
+    hidden = transition.before.hidden | transition.after.hidden
+    return any(args.issuperset(atom.args) for atom in hidden)

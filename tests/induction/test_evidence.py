@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from app.induction.evidence import Snapshot, Transition
+from app.induction.evidence import Snapshot, Transition, may_be_silent_success
 from app.pddl.model import Atom, GroundAction
 
 HOLD = Atom("holding", ("a",))
@@ -32,3 +32,20 @@ def test_transitions_round_trip_through_json() -> None:
         PICK, Snapshot(frozenset({CLEAR}), frozenset({OTHER})), Snapshot(frozenset({HOLD}))
     )
     assert Transition.from_json(json.loads(json.dumps(t.to_json()))) == t
+
+
+def test_a_failure_is_in_doubt_only_where_a_hidden_atom_could_be_its_effect() -> None:
+    seen = frozenset({CLEAR})
+    # Nothing hidden: a failure.
+    assert not may_be_silent_success(Transition(PICK, Snapshot(seen), Snapshot(seen)))
+    # A hidden fact about an object the action does not name is no effect of it.
+    elsewhere = Snapshot(seen, frozenset({OTHER}))
+    assert not may_be_silent_success(Transition(PICK, elsewhere, elsewhere))
+    # A hidden fact over its arguments may have been its effect, as may a nullary one.
+    about_a = Snapshot(seen, frozenset({HOLD}))
+    assert may_be_silent_success(Transition(PICK, Snapshot(seen), about_a))
+    nullary = Snapshot(seen, frozenset({Atom("handempty", ())}))
+    assert may_be_silent_success(Transition(PICK, nullary, nullary))
+    # An object named twice: an add and a delete of one atom cancel.
+    twice = GroundAction("stack", ("a", "a"))
+    assert may_be_silent_success(Transition(twice, Snapshot(seen), Snapshot(seen)))
