@@ -160,3 +160,40 @@ def test_an_inverse_is_not_lent_what_its_sibling_consumes_nor_a_parameter_named_
     }
     assert not any("?driver" in lit for lit in lent)
     assert "(at ?truck ?loc)" in lent
+
+
+KITCHEN = parse_domain(
+    """
+    (define (domain kitchen)
+      (:requirements :strips :typing)
+      (:types agent location receptacle item)
+      (:predicates (at ?a - agent ?l - location) (rat ?r - receptacle ?l - location)
+                   (holds ?a - agent ?o - item) (hot ?o - item))
+      (:action put :parameters (?a - agent ?l - location ?o - item ?r - receptacle))
+      (:action heat :parameters (?a - agent ?l - location ?r - receptacle ?o - item)))
+    """
+)
+
+
+def test_the_same_parameters_in_another_order_are_alike_by_name_and_type() -> None:
+    # ALFRED's PutObject(?a ?l ?o ?r) and HeatObject(?a ?l ?r ?o): heat is lent put's
+    # "the agent is where the receptacle is", renamed by name, not by position. Put's
+    # (holds ?a ?o) it consumes for good, so that is not lent.
+    before = frozenset(
+        {
+            Atom("at", ("me", "kitchen")),
+            Atom("rat", ("oven", "kitchen")),
+            Atom("holds", ("me", "pie")),
+        }
+    )
+    after = before - {Atom("holds", ("me", "pie"))}
+    put = Transition(
+        GroundAction("put", ("me", "kitchen", "pie", "oven")), Snapshot(before), Snapshot(after)
+    )
+    names = {"agent": ("me",), "location": ("kitchen",), "receptacle": ("oven",), "item": ("pie",)}
+    proposal = propose_semantics(KITCHEN, [put], names)
+    lent = {
+        str(lit) for lit in _sibling_literals(KITCHEN, KITCHEN.action("heat"), proposal.hypotheses)
+    }
+    assert {"(at ?a ?l)", "(rat ?r ?l)"} <= lent
+    assert "(holds ?a ?o)" not in lent

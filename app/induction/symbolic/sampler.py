@@ -844,17 +844,16 @@ def _sibling_literals(
     the truck, not the load at the place); a fact that moves between parameters, as
     (agent-at ?from) to (agent-at ?to), is lent. Only literals over parameters named alike
     in both are lent: in an untyped skeleton the names are the types (board-truck's
-    ?driver is not load-truck's ?obj)."""
-    types = tuple(p.types for p in action.parameters)
+    ?driver is not load-truck's ?obj). The same parameters in another order are alike too,
+    matched by name and type: ALFRED's HeatObject(?a ?l ?r ?o) and PutObject(?a ?l ?o ?r)."""
     out: set[Literal] = set()
     for other in domain.actions:
         h = hypotheses.get(other.name)
         if other.name == action.name or h is None or not h.known:
             continue
-        if tuple(p.types for p in other.parameters) != types:
+        rename = _alike_parameters(other, action)
+        if rename is None:
             continue
-        pairs = zip(other.parameters, action.parameters, strict=True)
-        rename = {p.name: q.name for p, q in pairs if _stem(p.name) == _stem(q.name)}
         own = {p.name for p in other.parameters}
         chosen = {str(f) for f in h.precondition}
         deleted, moved = _consumed(h.effect)
@@ -868,6 +867,22 @@ def _sibling_literals(
             args = tuple(rename.get(a, a) for a in lit.atom.args)
             out.add(Literal(Atom(lit.atom.predicate, args)))
     return frozenset(out)
+
+
+def _alike_parameters(other: Action, action: Action) -> dict[str, str] | None:
+    """``other``'s parameters renamed to ``action``'s: by position where the types agree in
+    order (the names must agree too), else by name where both have the same parameters,
+    name and type, in another order; None when the signatures differ."""
+    if tuple(p.types for p in other.parameters) == tuple(p.types for p in action.parameters):
+        pairs = zip(other.parameters, action.parameters, strict=True)
+        return {p.name: q.name for p, q in pairs if _stem(p.name) == _stem(q.name)}
+    signature = sorted((_stem(p.name), p.types) for p in action.parameters)
+    if sorted((_stem(p.name), p.types) for p in other.parameters) != signature:
+        return None
+    if len({name for name, _ in signature}) != len(signature):
+        return None  # two parameters named alike: which is which is not clear
+    by_name = {_stem(q.name): q.name for q in action.parameters}
+    return {p.name: by_name[_stem(p.name)] for p in other.parameters}
 
 
 def _consumed(effects: Sequence[Effect]) -> tuple[frozenset[Atom], frozenset[str]]:
