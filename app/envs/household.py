@@ -353,8 +353,8 @@ class HouseholdEnvironment(Environment):
     def _object_space(self, o: str) -> set[Atom]:
         """Every well-typed atom about object ``o`` (hidden wholesale while it is unseen)."""
         h = self.home
-        out = {Atom("holds", (AGENT, o))}
-        out |= {Atom("objectatlocation", (o, loc)) for loc in h.locations}
+        # Not (holds agent o): the agent knows what its hand holds, seen or not.
+        out = {Atom("objectatlocation", (o, loc)) for loc in h.locations}
         out |= {Atom("inreceptacle", (o, r)) for r in h.receptacles}
         out |= {Atom("objecttype", (o, t.name)) for t in self._objects if t.types == ("otype",)}
         out.add(Atom("objecttype", (o, "knifetype")))
