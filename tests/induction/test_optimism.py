@@ -4,6 +4,7 @@ most general domain the evidence allows goes toward the goal and tests what is i
 from __future__ import annotations
 
 import random
+from dataclasses import replace
 
 from app.belief import Belief, to_domain
 from app.induction.evidence import Snapshot, Transition
@@ -11,7 +12,7 @@ from app.induction.modules import SamplingContext
 from app.induction.symbolic.optimism import optimistic_domain, plan_optimistically
 from app.induction.symbolic.sampler import SymbolicSampler, plan_with_belief
 from app.induction.symbolic.semantics import propose_semantics
-from app.pddl.model import Atom, GroundAction, Or, Problem, TypedName
+from app.pddl.model import Atom, Domain, GroundAction, Or, Problem, TypedName
 from app.pddl.parser import parse_domain
 
 SKELETON = parse_domain(
@@ -53,13 +54,13 @@ def failed(*args: str) -> Transition:
     return Transition(GroundAction("pickup", args), Snapshot(INIT), Snapshot(INIT))
 
 
-def context(transitions: list[Transition]) -> SamplingContext:
+def context(transitions: list[Transition], skeleton: Domain = SKELETON) -> SamplingContext:
     names = {"obj": ("apple", "mug"), "place": ("table", "counter")}
-    proposal = propose_semantics(SKELETON, transitions, names)
+    proposal = propose_semantics(skeleton, transitions, names)
     return SamplingContext(
-        skeleton=SKELETON,
+        skeleton=skeleton,
         problem=Problem("p", "kitchen", OBJECTS, INIT, GOAL),
-        belief=Belief.empty(SKELETON).update(proposal.actions),
+        belief=Belief.empty(skeleton).update(proposal.actions),
         transitions=transitions,
         proposal=proposal,
         seed=0,
@@ -155,3 +156,69 @@ def test_where_preconditions_may_be_disjunctions_a_proved_negative_literal_is_no
         planner_timeout_s=5.0,
     )
     assert plan_optimistically(ctx) is None
+
+
+CUPBOARD = parse_domain(
+    """
+    (define (domain cupboard)
+      (:requirements :strips :typing :negative-preconditions :disjunctive-preconditions)
+      (:types obj rec)
+      (:predicates (holding ?o - obj) (in ?o - obj ?r - rec) (openable ?r - rec)
+                   (opened ?r - rec))
+      (:action put :parameters (?o - obj ?r - rec))
+      (:action open :parameters (?r - rec)))
+    """
+)
+
+
+def test_the_copy_without_a_proved_negative_literal_needs_its_partner_and_the_plan_makes_it() -> (
+    None
+):
+    # Put worked on the table and failed on the closed cabinet; open was seen to work. The
+    # copy of put without (not (openable ?r)) needs instead a fluent literal false at that
+    # failure, (opened ?r): the plan opens the cabinet first. (Dropping every unconfirmed
+    # literal at once, as before, planned the put into the closed cabinet again.)
+    holding = frozenset({Atom("holding", ("apple",)), Atom("openable", ("cabinet",))})
+    on_table = (holding - {Atom("holding", ("apple",))}) | {Atom("in", ("apple", "table"))}
+    history = [
+        Transition(GroundAction("put", ("apple", "table")), Snapshot(holding), Snapshot(on_table)),
+        Transition(GroundAction("put", ("apple", "cabinet")), Snapshot(holding), Snapshot(holding)),
+        Transition(
+            GroundAction("open", ("cabinet",)),
+            Snapshot(on_table),
+            Snapshot(on_table | {Atom("opened", ("cabinet",))}),
+        ),
+    ]
+    proposal = propose_semantics(
+        CUPBOARD, history, {"obj": ("apple",), "rec": ("table", "cabinet")}
+    )
+    ctx = SamplingContext(
+        skeleton=CUPBOARD,
+        problem=Problem("p", "cupboard", SHELF_OBJECTS, holding, Atom("in", ("apple", "cabinet"))),
+        belief=Belief.empty(CUPBOARD).update(proposal.actions),
+        transitions=history,
+        proposal=proposal,
+        seed=0,
+        prospection=True,
+        planner_timeout_s=5.0,
+    )
+    trajectory = plan_optimistically(ctx)
+    assert trajectory is not None
+    assert trajectory.actions == (
+        GroundAction("open", ("cabinet",)),
+        GroundAction("put", ("apple", "cabinet")),
+    )
+
+
+def test_the_plan_relaxes_the_literal_in_the_goals_way_and_keeps_the_rest() -> None:
+    # Two spurious literals on pickup: (sliceable ?o) blocks the mug, and (at-agent ?p) is
+    # unconfirmed too. The cheapest plan drops only the first: it picks the mug up at the
+    # table where the agent stands, not at the counter (which only dropping both allows).
+    # (The relaxed copies are planned on where preconditions may be disjunctions.)
+    disjunctive = replace(
+        SKELETON, requirements=(*SKELETON.requirements, ":disjunctive-preconditions")
+    )
+    ctx = context([picked_apple()], disjunctive)
+    trajectory = plan_optimistically(ctx)
+    assert trajectory is not None
+    assert trajectory.actions == (GroundAction("pickup", ("mug", "table")),)

@@ -10,13 +10,23 @@ that several literals could explain, their disjunction) gives a plan toward the 
 every step tests exactly the literals in its way: it works, and the spurious ones are ruled
 out; or it fails, in a way no failure before could predict, and the error predictor learns.
 
+The plan relaxes as little as it can. Each learned action comes in copies: as believed (cost
+1), without one unconfirmed literal each (``RELAX_COST``), and most general (``GENERAL_COST``);
+the planner minimises cost, so a plan drops a literal only where the goal needs it dropped,
+and walks to where the rest hold. (Dropping everything at once made plans such as "put the
+tomato in the drawer from the other room", which test nothing the goal is waiting on.)
+Where preconditions may be disjunctions, a copy that drops a literal some failure proved
+needed also needs, instead, one of the fluent atoms false at that failure: the other half
+of the ``or`` (put into a closed drawer failed, so the copy without ``(not (openable ?r))``
+needs ``(opened ?r)``, and the plan opens the drawer first).
+
 Actions never seen to succeed are left out: nothing says what they do.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from app.belief import to_domain
 from app.induction.evidence import Transition, may_be_silent_success
@@ -29,13 +39,50 @@ from app.induction.lifting import (
 )
 from app.induction.modules import PlannerTally, SamplingContext, Trajectory
 from app.induction.symbolic.semantics import ActionHypothesis, Capabilities
-from app.pddl.model import Action, And, Atom, Domain, Formula, GroundAction, Or, Problem
+from app.pddl.checks import TOTAL_COST
+from app.pddl.model import (
+    Action,
+    And,
+    AndEffect,
+    Atom,
+    Domain,
+    Formula,
+    Function,
+    FunctionTerm,
+    GroundAction,
+    Increase,
+    Metric,
+    Number,
+    Or,
+    Problem,
+)
 from app.pddl.simulator import Simulator
 from app.planner import plan
 
 # FD's translator multiplies out disjunctions: the number of conjunctive variants an action's
 # precondition may have (the product of its disjunctions' sizes).
 MAX_VARIANTS = 64
+RELAX_COST = 10  # a step that relies on one unconfirmed literal not being needed
+GENERAL_COST = 40  # a step on the most general hypothesis (every unconfirmed literal dropped)
+# Lama's first search ignores action costs (on ferry its plans cost 360-560 where 60-90
+# would do). Weighted A* on FF follows them and is as fast; A* itself (w=1) ran out of time
+# on ferry's compiled task where this takes a second, and LM-cut takes no axioms, which the
+# translator makes of disjunctive preconditions. At most OPTIMISTIC_TIMEOUT_S of the budget.
+OPTIMISTIC_SEARCH = "let(h, ff(), lazy_wastar([h], w=3, preferred=[h]))"
+OPTIMISTIC_TIMEOUT_S = 10.0
+COPY_MARK = "--relax"  # compiled copies are named <action>--relax<k>; no PDDL name has it
+
+
+@dataclass(frozen=True)
+class OptimisticTask:
+    """The believed domain compiled into relaxed copies with costs (see the module doc)."""
+
+    domain: Domain
+    problem: Problem
+    original: Mapping[str, str]  # compiled action name -> the skeleton's action name
+
+    def named(self, steps: Sequence[GroundAction]) -> tuple[GroundAction, ...]:
+        return tuple(GroundAction(self.original[s.name.lower()], s.args) for s in steps)
 
 
 def optimistic_domain(
@@ -87,12 +134,7 @@ def _most_general(
     that several kept literals explain (as many as the variant cap allows); and whether
     anything was dropped."""
     kept = {str(lit.formula()): lit for lit in h.kept}
-    required = set(h.confirmed) | {c[0] for c in clauses if len(c) == 1}
-    if disjunctive:
-        # Where preconditions may be disjunctions, a negative literal "proved" by a failure
-        # is often one half of an `or` whose other half the most specific hypothesis never
-        # kept: (or (not (openable ?r)) (opened ?r)). The plan may test the other half.
-        required = {lit for lit in required if lit.positive}
+    required = _required(h, clauses, disjunctive)
     parts = (
         believed.precondition.parts
         if isinstance(believed.precondition, And)
@@ -124,23 +166,162 @@ def _most_general(
     return replace(believed, precondition=And(tuple(keep))), True
 
 
+def optimistic_task(
+    skeleton: Domain,
+    likely: Domain,
+    problem: Problem,
+    hypotheses: Mapping[str, ActionHypothesis],
+    transitions: Sequence[Transition],
+) -> OptimisticTask | None:
+    """The believed domain with relaxed copies of each learned action that has unconfirmed
+    literals, and action costs that make the planner relax as little as it can; None when
+    nothing is unconfirmed."""
+    general = optimistic_domain(skeleton, likely, hypotheses, transitions)
+    if general is None:
+        return None
+    caps = Capabilities.of(skeleton)
+    fluents = _fluents(transitions)
+    taken = {a.name for a in skeleton.actions}
+    compiled: list[Action] = []
+    original: dict[str, str] = {}
+
+    def emit(action: Action, name: str, cost: int) -> None:
+        effect = AndEffect((action.effect, Increase(FunctionTerm(TOTAL_COST), Number(cost))))
+        compiled.append(replace(action, name=name, effect=effect))
+        original[name.lower()] = action.name  # the planner's plan is in lower case
+
+    for action in general.actions:
+        believed = likely.action(action.name)
+        emit(believed, action.name, 1)
+        if action == believed:
+            continue
+        h = hypotheses[action.name]
+        clauses = _clauses(action, h.kept, transitions)
+        # A failure that may have been a silent success proves nothing needed, but it still
+        # says where a copy would likely fail again (the pick-up from the closed fridge,
+        # whose insides were hidden).
+        every = [t for t in transitions if t.action.name == action.name and not t.succeeded]
+        candidates = candidate_literals(
+            skeleton, action, negative=caps.negative, equality=caps.equality
+        )
+        for k, lit in enumerate(_droppable(believed, h, clauses, caps.disjunctive)):
+            copy = _without(believed, lit, h, every, candidates, fluents, caps.disjunctive)
+            name = f"{action.name}{COPY_MARK}{k}"
+            if copy is not None and name not in taken:
+                emit(copy, name, RELAX_COST)
+        if f"{action.name}{COPY_MARK}" not in taken:
+            emit(action, f"{action.name}{COPY_MARK}", GENERAL_COST)
+    cost = Function(TOTAL_COST)
+    domain = replace(
+        general,
+        actions=tuple(compiled),
+        functions=(*general.functions, cost)
+        if cost not in general.functions
+        else general.functions,
+        requirements=tuple(dict.fromkeys((*general.requirements, ":action-costs"))),
+    )
+    costed = replace(
+        problem,
+        numeric_init=(
+            *(v for v in problem.numeric_init if v[0] != FunctionTerm(TOTAL_COST)),
+            (FunctionTerm(TOTAL_COST), 0.0),
+        ),
+        metric=Metric("minimize", FunctionTerm(TOTAL_COST)),
+    )
+    return OptimisticTask(domain, costed, original)
+
+
+def _fluents(transitions: Sequence[Transition]) -> frozenset[str]:
+    """The predicates some action was seen to change."""
+    out: set[str] = set()
+    for t in transitions:
+        shown = (t.before.true_atoms ^ t.after.true_atoms) - t.before.hidden - t.after.hidden
+        out.update(a.predicate for a in shown)
+    return frozenset(out)
+
+
+def _required(h: ActionHypothesis, clauses: list[list[Literal]], disjunctive: bool) -> set[Literal]:
+    """The kept literals a failure proved needed (the only one false then)."""
+    required = set(h.confirmed) | {c[0] for c in clauses if len(c) == 1}
+    if disjunctive:
+        # Where preconditions may be disjunctions, a negative literal "proved" by a failure
+        # is often one half of an `or` whose other half the most specific hypothesis never
+        # kept: (or (not (openable ?r)) (opened ?r)). The plan may test the other half.
+        required = {lit for lit in required if lit.positive}
+    return required
+
+
+def _droppable(
+    believed: Action, h: ActionHypothesis, clauses: list[list[Literal]], disjunctive: bool
+) -> list[Literal]:
+    """The believed precondition's kept literals that no failure proved needed."""
+    parts = {str(p) for p in _parts(believed.precondition)}
+    required = _required(h, clauses, disjunctive)
+    return [lit for lit in h.kept if str(lit.formula()) in parts and lit not in required]
+
+
+def _without(
+    believed: Action,
+    dropped: Literal,
+    h: ActionHypothesis,
+    failures: Sequence[Transition],
+    candidates: Sequence[Literal],
+    fluents: frozenset[str],
+    disjunctive: bool,
+) -> Action | None:
+    """``believed`` without the literal ``dropped``. A failure where it was the only kept
+    literal false needs, in its place, one of the positive fluent literals false then (its
+    partner in an ``or``: something to make true), whose negations the copy drops too. None
+    when a certain failure leaves no partner: the copy would fail as it did. Without
+    disjunctions there is no partner to need: a certain failure would have proved
+    ``dropped`` needed, and a doubtful one may have been a success."""
+    partners: list[list[Literal]] = []
+    for t in failures:
+        if not disjunctive or false_before(believed, h.kept, t) != [dropped]:
+            continue
+        others = [
+            lit
+            for lit in false_before(believed, candidates, t)
+            if lit.positive and not lit.equality and lit.atom.predicate in fluents
+        ]
+        if others:
+            partners.append(others)
+        elif not may_be_silent_success(t):
+            return None
+    gone = {str(dropped.formula())} | {str(p.negated().formula()) for c in partners for p in c}
+    keep: list[Formula] = [p for p in _parts(believed.precondition) if str(p) not in gone]
+    variants = 1
+    for clause in sorted(
+        {frozenset(c) for c in partners}, key=lambda c: (len(c), sorted(map(str, c)))
+    ):
+        if variants * len(clause) > MAX_VARIANTS:
+            break
+        variants *= len(clause)
+        keep.append(Or(tuple(lit.formula() for lit in sorted(clause, key=str))))
+    return replace(believed, precondition=And(tuple(keep)))
+
+
+def _parts(precondition: Formula) -> tuple[Formula, ...]:
+    return precondition.parts if isinstance(precondition, And) else (precondition,)
+
+
 def informative(
     skeleton: Domain,
     likely: Domain,
-    general: Domain,
+    task: OptimisticTask,
     problem: Problem,
-    steps: Sequence[GroundAction],
+    compiled_steps: Sequence[GroundAction],
     hypotheses: Mapping[str, ActionHypothesis],
     transitions: Sequence[Transition],
 ) -> bool:
-    """Whether executing ``steps`` can teach something: the first step the believed domain
+    """Whether executing the plan can teach something: the first step the believed domain
     rejects did not fail before in a state that looked the same, and the literals false
     then (see :func:`_tested_literals`) are not all false at an earlier failure of the
     action, for then it would fail as that one did. A plan the believed domain accepts
     throughout is informative too (it reaches the goal)."""
-    believed, optimistic = Simulator(likely, problem), Simulator(general, problem)
+    believed, optimistic = Simulator(likely, problem), Simulator(task.domain, problem)
     state = optimistic.initial_state
-    for step in steps:
+    for compiled, step in zip(compiled_steps, task.named(compiled_steps), strict=True):
         if not believed.is_applicable(state, step):
             if _failed_here(step, state, transitions):
                 return False
@@ -152,7 +333,7 @@ def informative(
             }
             clauses = _clauses(action, literals, transitions)
             return not any(set(c) <= false_now for c in clauses)
-        state = optimistic.apply(state, step)
+        state = optimistic.apply(state, compiled)
     return True
 
 
@@ -179,10 +360,50 @@ def _tested_literals(skeleton: Domain, action: Action, h: ActionHypothesis) -> S
 def plan_optimistically(
     context: SamplingContext, tally: PlannerTally | None = None
 ) -> Trajectory | None:
-    """A plan for the goal on the most general domain the evidence allows, when executing
-    it can teach something (see :func:`informative`); None otherwise."""
+    """A plan for the goal that relaxes the believed domain as little as it can (see the
+    module doc), when executing it can teach something (see :func:`informative`); None
+    otherwise."""
     hypotheses = context.proposal.hypotheses if context.proposal else {}
     likely = to_domain(context.skeleton, context.belief.most_likely())
+    if not Capabilities.of(context.skeleton).disjunctive:
+        return _plan_most_general(context, likely, hypotheses, tally)
+    task = optimistic_task(
+        context.skeleton, likely, context.problem, hypotheses, context.transitions
+    )
+    if task is None:
+        return None
+    result = plan(
+        task.domain,
+        task.problem,
+        timeout_s=min(context.planner_timeout_s, OPTIMISTIC_TIMEOUT_S),
+        search=OPTIMISTIC_SEARCH,
+        partial=False,
+    )
+    if tally is not None:
+        tally.count(result)
+    if result.plan is None or not result.plan.steps:
+        return None
+    compiled = tuple(result.plan.steps)
+    if not informative(
+        context.skeleton, likely, task, context.problem, compiled, hypotheses, context.transitions
+    ):
+        return None
+    return Trajectory(
+        task.named(compiled),
+        "optimistic-plan",
+        "planned relaxing as few unconfirmed literals as it could",
+    )
+
+
+def _plan_most_general(
+    context: SamplingContext,
+    likely: Domain,
+    hypotheses: Mapping[str, ActionHypothesis],
+    tally: PlannerTally | None,
+) -> Trajectory | None:
+    """Without disjunctions, the plan on the most general domain, by lama: the relaxed
+    copies cost the 30-domain sweep two goals (parking ran into its wall on the slower
+    planner calls; childsnack took another path) and gained none there."""
     general = optimistic_domain(context.skeleton, likely, hypotheses, context.transitions)
     if general is None:
         return None
@@ -192,10 +413,13 @@ def plan_optimistically(
     if result.plan is None or not result.plan.steps:
         return None
     steps = tuple(result.plan.steps)
+    task = OptimisticTask(
+        general, context.problem, {a.name.lower(): a.name for a in general.actions}
+    )
     if not informative(
-        context.skeleton, likely, general, context.problem, steps, hypotheses, context.transitions
+        context.skeleton, likely, task, context.problem, steps, hypotheses, context.transitions
     ):
         return None
     return Trajectory(
-        steps, "optimistic-plan", "planned with only the preconditions failures proved"
+        task.named(steps), "optimistic-plan", "planned with only the preconditions failures proved"
     )
