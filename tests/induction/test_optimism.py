@@ -4,6 +4,7 @@ most general domain the evidence allows goes toward the goal and tests what is i
 from __future__ import annotations
 
 import random
+from collections.abc import Mapping
 from dataclasses import replace
 
 from app.belief import Belief, to_domain
@@ -54,18 +55,29 @@ def failed(*args: str) -> Transition:
     return Transition(GroundAction("pickup", args), Snapshot(INIT), Snapshot(INIT))
 
 
-def context(transitions: list[Transition], skeleton: Domain = SKELETON) -> SamplingContext:
-    names = {"obj": ("apple", "mug"), "place": ("table", "counter")}
+def learner_context(
+    skeleton: Domain,
+    transitions: list[Transition],
+    names: Mapping[str, tuple[str, ...]],
+    problem: Problem,
+) -> SamplingContext:
     proposal = propose_semantics(skeleton, transitions, names)
     return SamplingContext(
         skeleton=skeleton,
-        problem=Problem("p", "kitchen", OBJECTS, INIT, GOAL),
+        problem=problem,
         belief=Belief.empty(skeleton).update(proposal.actions),
         transitions=transitions,
         proposal=proposal,
         seed=0,
         prospection=True,
         planner_timeout_s=5.0,
+    )
+
+
+def context(transitions: list[Transition], skeleton: Domain = SKELETON) -> SamplingContext:
+    names = {"obj": ("apple", "mug"), "place": ("table", "counter")}
+    return learner_context(
+        skeleton, transitions, names, Problem("p", "kitchen", OBJECTS, INIT, GOAL)
     )
 
 
@@ -106,8 +118,7 @@ def test_no_optimistic_plan_that_would_fail_as_an_earlier_one_did() -> None:
     assert plan_optimistically(context(history)) is None
 
 
-SHELVES = parse_domain(
-    """
+SHELVES_TEXT = """
     (define (domain shelves)
       (:requirements :strips :typing :negative-preconditions :disjunctive-preconditions)
       (:types obj rec)
@@ -115,12 +126,27 @@ SHELVES = parse_domain(
                    (opened ?r - rec))
       (:action put :parameters (?o - obj ?r - rec)))
     """
-)
+SHELVES = parse_domain(SHELVES_TEXT)
 SHELF_OBJECTS = (
     TypedName("apple", ("obj",)),
     TypedName("table", ("rec",)),
     TypedName("cabinet", ("rec",)),
 )
+HOLDING = frozenset({Atom("holding", ("apple",)), Atom("openable", ("cabinet",))})
+ON_TABLE = (HOLDING - {Atom("holding", ("apple",))}) | {Atom("in", ("apple", "table"))}
+# Put worked on the table (not openable) and failed on the closed cabinet.
+PUT_TABLE_THEN_CABINET = [
+    Transition(GroundAction("put", ("apple", "table")), Snapshot(HOLDING), Snapshot(ON_TABLE)),
+    Transition(GroundAction("put", ("apple", "cabinet")), Snapshot(HOLDING), Snapshot(HOLDING)),
+]
+
+
+def shelf_context(skeleton: Domain, history: list[Transition]) -> SamplingContext:
+    """Holding the apple, the goal is the apple in the cabinet."""
+    goal = Atom("in", ("apple", "cabinet"))
+    problem = Problem("p", skeleton.name, SHELF_OBJECTS, HOLDING, goal)
+    names = {"obj": ("apple",), "rec": ("table", "cabinet")}
+    return learner_context(skeleton, history, names, problem)
 
 
 def test_where_preconditions_may_be_disjunctions_a_proved_negative_literal_is_not_required() -> (
@@ -129,45 +155,27 @@ def test_where_preconditions_may_be_disjunctions_a_proved_negative_literal_is_no
     # Put worked on the table (not openable) and failed on the closed cabinet: the only
     # kept literal false then was (not (openable ?r)), half of (or (not (openable ?r))
     # (opened ?r)), whose other half the most specific hypothesis never kept.
-    holding = frozenset({Atom("holding", ("apple",)), Atom("openable", ("cabinet",))})
-    on_table = (holding - {Atom("holding", ("apple",))}) | {Atom("in", ("apple", "table"))}
-    history = [
-        Transition(GroundAction("put", ("apple", "table")), Snapshot(holding), Snapshot(on_table)),
-        Transition(GroundAction("put", ("apple", "cabinet")), Snapshot(holding), Snapshot(holding)),
-    ]
-    proposal = propose_semantics(SHELVES, history, {"obj": ("apple",), "rec": ("table", "cabinet")})
-    h = proposal.hypotheses["put"]
+    history = PUT_TABLE_THEN_CABINET
+    ctx = shelf_context(SHELVES, history)
+    assert ctx.proposal is not None
+    h = ctx.proposal.hypotheses["put"]
     assert any(not lit.positive and lit.atom.predicate == "openable" for lit in h.confirmed)
-    likely = to_domain(SHELVES, Belief.empty(SHELVES).update(proposal.actions).most_likely())
-    general = optimistic_domain(SHELVES, likely, proposal.hypotheses, history)
+    likely = to_domain(SHELVES, ctx.belief.most_likely())
+    general = optimistic_domain(SHELVES, likely, ctx.proposal.hypotheses, history)
     assert general is not None
     assert "openable" not in str(general.action("put").precondition)
     assert "openable" in str(likely.action("put").precondition)
     # Its plan would put the apple in the closed cabinet again, where that already failed
-    # in a state that looked the same: not worth a step.
-    ctx = SamplingContext(
-        skeleton=SHELVES,
-        problem=Problem("p", "shelves", SHELF_OBJECTS, holding, Atom("in", ("apple", "cabinet"))),
-        belief=Belief.empty(SHELVES).update(proposal.actions),
-        transitions=history,
-        proposal=proposal,
-        seed=0,
-        prospection=True,
-        planner_timeout_s=5.0,
-    )
+    # in a state that looked the same (and nothing makes (opened ?r)): not worth a step.
     assert plan_optimistically(ctx) is None
 
 
+# The shelves with an action that opens a receptacle.
 CUPBOARD = parse_domain(
-    """
-    (define (domain cupboard)
-      (:requirements :strips :typing :negative-preconditions :disjunctive-preconditions)
-      (:types obj rec)
-      (:predicates (holding ?o - obj) (in ?o - obj ?r - rec) (openable ?r - rec)
-                   (opened ?r - rec))
-      (:action put :parameters (?o - obj ?r - rec))
-      (:action open :parameters (?r - rec)))
-    """
+    SHELVES_TEXT.replace("(domain shelves)", "(domain cupboard)").replace(
+        "(:action put :parameters (?o - obj ?r - rec)))",
+        "(:action put :parameters (?o - obj ?r - rec)) (:action open :parameters (?r - rec)))",
+    )
 )
 
 
@@ -178,30 +186,12 @@ def test_the_copy_without_a_proved_negative_literal_needs_its_partner_and_the_pl
     # copy of put without (not (openable ?r)) needs instead a fluent literal false at that
     # failure, (opened ?r): the plan opens the cabinet first. (Dropping every unconfirmed
     # literal at once, as before, planned the put into the closed cabinet again.)
-    holding = frozenset({Atom("holding", ("apple",)), Atom("openable", ("cabinet",))})
-    on_table = (holding - {Atom("holding", ("apple",))}) | {Atom("in", ("apple", "table"))}
-    history = [
-        Transition(GroundAction("put", ("apple", "table")), Snapshot(holding), Snapshot(on_table)),
-        Transition(GroundAction("put", ("apple", "cabinet")), Snapshot(holding), Snapshot(holding)),
-        Transition(
-            GroundAction("open", ("cabinet",)),
-            Snapshot(on_table),
-            Snapshot(on_table | {Atom("opened", ("cabinet",))}),
-        ),
-    ]
-    proposal = propose_semantics(
-        CUPBOARD, history, {"obj": ("apple",), "rec": ("table", "cabinet")}
+    opened = Transition(
+        GroundAction("open", ("cabinet",)),
+        Snapshot(ON_TABLE),
+        Snapshot(ON_TABLE | {Atom("opened", ("cabinet",))}),
     )
-    ctx = SamplingContext(
-        skeleton=CUPBOARD,
-        problem=Problem("p", "cupboard", SHELF_OBJECTS, holding, Atom("in", ("apple", "cabinet"))),
-        belief=Belief.empty(CUPBOARD).update(proposal.actions),
-        transitions=history,
-        proposal=proposal,
-        seed=0,
-        prospection=True,
-        planner_timeout_s=5.0,
-    )
+    ctx = shelf_context(CUPBOARD, [*PUT_TABLE_THEN_CABINET, opened])
     trajectory = plan_optimistically(ctx)
     assert trajectory is not None
     assert trajectory.actions == (
