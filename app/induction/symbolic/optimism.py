@@ -10,15 +10,16 @@ that several literals could explain, their disjunction) gives a plan toward the 
 every step tests exactly the literals in its way: it works, and the spurious ones are ruled
 out; or it fails, in a way no failure before could predict, and the error predictor learns.
 
-The plan relaxes as little as it can. Each learned action comes in copies: as believed (cost
-1), without one unconfirmed literal each (``RELAX_COST``), and most general (``GENERAL_COST``);
-the planner minimises cost, so a plan drops a literal only where the goal needs it dropped,
-and walks to where the rest hold. (Dropping everything at once made plans such as "put the
-tomato in the drawer from the other room", which test nothing the goal is waiting on.)
-Where preconditions may be disjunctions, a copy that drops a literal some failure proved
-needed also needs, instead, one of the fluent atoms false at that failure: the other half
-of the ``or`` (put into a closed drawer failed, so the copy without ``(not (openable ?r))``
-needs ``(opened ?r)``, and the plan opens the drawer first).
+Where preconditions may be disjunctions, the plan relaxes as little as it can instead. Each
+learned action comes in copies: as believed (cost 1), without one unconfirmed literal each
+(``RELAX_COST``), and most general (``GENERAL_COST``); the planner minimises cost, so a plan
+drops a literal only where the goal needs it dropped, and walks to where the rest hold.
+(Dropping everything at once made plans such as "put the tomato in the drawer from the
+other room", which test nothing the goal is waiting on.) A copy that drops a literal some
+failure proved needed also needs, instead, one of the fluent atoms false at that failure:
+the other half of the ``or`` (put into a closed drawer failed, so the copy without
+``(not (openable ?r))`` needs ``(opened ?r)``, and the plan opens the drawer first).
+Elsewhere the copies cost the 30-domain sweep two goals and gained none (see README).
 
 Actions never seen to succeed are left out: nothing says what they do.
 """
@@ -70,7 +71,7 @@ GENERAL_COST = 40  # a step on the most general hypothesis (every unconfirmed li
 # translator makes of disjunctive preconditions. At most OPTIMISTIC_TIMEOUT_S of the budget.
 OPTIMISTIC_SEARCH = "let(h, ff(), lazy_wastar([h], w=3, preferred=[h]))"
 OPTIMISTIC_TIMEOUT_S = 10.0
-COPY_MARK = "--relax"  # compiled copies are named <action>--relax<k>; no PDDL name has it
+COPY_MARK = "--relax"  # copies are named <action>--relax<k>, unless the skeleton has the name
 
 
 @dataclass(frozen=True)
