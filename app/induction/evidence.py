@@ -48,9 +48,14 @@ class Transition:
     after: Snapshot
 
     @property
+    def shown_changes(self) -> frozenset[Atom]:
+        """The atoms seen, before and after, to change value."""
+        flipped = self.before.true_atoms ^ self.after.true_atoms
+        return flipped - self.before.hidden - self.after.hidden
+
+    @property
     def succeeded(self) -> bool:
-        seen = (self.before.true_atoms ^ self.after.true_atoms) - self.before.hidden
-        return bool(seen - self.after.hidden)
+        return bool(self.shown_changes)
 
     def to_json(self) -> dict[str, Any]:
         return {

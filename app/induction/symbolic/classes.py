@@ -46,10 +46,7 @@ def object_classes(
     if not is_untyped(skeleton):
         return None
     unary = {p.name for p in skeleton.predicates if len(p.parameters) == 1}
-    changed: set[str] = set()
-    for t in transitions:
-        shown = (t.before.true_atoms ^ t.after.true_atoms) - t.before.hidden - t.after.hidden
-        changed.update(a.predicate for a in shown)
+    changed = {a.predicate for t in transitions for a in t.shown_changes}
     members: dict[str, set[str]] = {}
     for atom in problem.init:
         if atom.predicate in unary and atom.predicate not in changed:

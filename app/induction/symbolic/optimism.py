@@ -58,7 +58,7 @@ from app.pddl.model import (
     Problem,
 )
 from app.pddl.simulator import Simulator
-from app.planner import plan
+from app.planner import DEFAULT_SEARCH, plan
 
 # FD's translator multiplies out disjunctions: the number of conjunctive variants an action's
 # precondition may have (the product of its disjunctions' sizes).
@@ -136,11 +136,7 @@ def _most_general(
     anything was dropped."""
     kept = {str(lit.formula()): lit for lit in h.kept}
     required = _required(h, clauses, disjunctive)
-    parts = (
-        believed.precondition.parts
-        if isinstance(believed.precondition, And)
-        else (believed.precondition,)
-    )
+    parts = _parts(believed.precondition)
     keep: list[Formula] = []
     dropped = False
     for part in parts:
@@ -234,11 +230,7 @@ def optimistic_task(
 
 def _fluents(transitions: Sequence[Transition]) -> frozenset[str]:
     """The predicates some action was seen to change."""
-    out: set[str] = set()
-    for t in transitions:
-        shown = (t.before.true_atoms ^ t.after.true_atoms) - t.before.hidden - t.after.hidden
-        out.update(a.predicate for a in shown)
-    return frozenset(out)
+    return frozenset(a.predicate for t in transitions for a in t.shown_changes)
 
 
 def _required(h: ActionHypothesis, clauses: list[list[Literal]], disjunctive: bool) -> set[Literal]:
@@ -361,25 +353,28 @@ def _tested_literals(skeleton: Domain, action: Action, h: ActionHypothesis) -> S
 def plan_optimistically(
     context: SamplingContext, tally: PlannerTally | None = None
 ) -> Trajectory | None:
-    """A plan for the goal that relaxes the believed domain as little as it can (see the
-    module doc), when executing it can teach something (see :func:`informative`); None
-    otherwise."""
+    """A plan for the goal on the most general domain, or, where preconditions may be
+    disjunctions, one that relaxes the believed domain as little as it can (see the module
+    doc), when executing it can teach something (see :func:`informative`); None otherwise."""
     hypotheses = context.proposal.hypotheses if context.proposal else {}
     likely = to_domain(context.skeleton, context.belief.most_likely())
-    if not Capabilities.of(context.skeleton).disjunctive:
-        return _plan_most_general(context, likely, hypotheses, tally)
-    task = optimistic_task(
-        context.skeleton, likely, context.problem, hypotheses, context.transitions
-    )
+    task: OptimisticTask | None
+    if Capabilities.of(context.skeleton).disjunctive:
+        task = optimistic_task(
+            context.skeleton, likely, context.problem, hypotheses, context.transitions
+        )
+        search, timeout_s = OPTIMISTIC_SEARCH, min(context.planner_timeout_s, OPTIMISTIC_TIMEOUT_S)
+        note = "planned relaxing as few unconfirmed literals as it could"
+    else:
+        # Elsewhere the relaxed copies cost the 30-domain sweep two goals (parking ran into
+        # its wall on the slower planner calls; childsnack took another path), gaining none.
+        general = optimistic_domain(context.skeleton, likely, hypotheses, context.transitions)
+        task = None if general is None else OptimisticTask(general, context.problem, _same(general))
+        search, timeout_s = DEFAULT_SEARCH, context.planner_timeout_s
+        note = "planned with only the preconditions failures proved"
     if task is None:
         return None
-    result = plan(
-        task.domain,
-        task.problem,
-        timeout_s=min(context.planner_timeout_s, OPTIMISTIC_TIMEOUT_S),
-        search=OPTIMISTIC_SEARCH,
-        partial=False,
-    )
+    result = plan(task.domain, task.problem, timeout_s=timeout_s, search=search, partial=False)
     if tally is not None:
         tally.count(result)
     if result.plan is None or not result.plan.steps:
@@ -389,38 +384,9 @@ def plan_optimistically(
         context.skeleton, likely, task, context.problem, compiled, hypotheses, context.transitions
     ):
         return None
-    return Trajectory(
-        task.named(compiled),
-        "optimistic-plan",
-        "planned relaxing as few unconfirmed literals as it could",
-    )
+    return Trajectory(task.named(compiled), "optimistic-plan", note)
 
 
-def _plan_most_general(
-    context: SamplingContext,
-    likely: Domain,
-    hypotheses: Mapping[str, ActionHypothesis],
-    tally: PlannerTally | None,
-) -> Trajectory | None:
-    """Without disjunctions, the plan on the most general domain, by lama: the relaxed
-    copies cost the 30-domain sweep two goals (parking ran into its wall on the slower
-    planner calls; childsnack took another path) and gained none there."""
-    general = optimistic_domain(context.skeleton, likely, hypotheses, context.transitions)
-    if general is None:
-        return None
-    result = plan(general, context.problem, timeout_s=context.planner_timeout_s, partial=False)
-    if tally is not None:
-        tally.count(result)
-    if result.plan is None or not result.plan.steps:
-        return None
-    steps = tuple(result.plan.steps)
-    task = OptimisticTask(
-        general, context.problem, {a.name.lower(): a.name for a in general.actions}
-    )
-    if not informative(
-        context.skeleton, likely, task, context.problem, steps, hypotheses, context.transitions
-    ):
-        return None
-    return Trajectory(
-        task.named(steps), "optimistic-plan", "planned with only the preconditions failures proved"
-    )
+def _same(domain: Domain) -> dict[str, str]:
+    """Each action's name as the planner writes it, to the name itself."""
+    return {a.name.lower(): a.name for a in domain.actions}
