@@ -88,7 +88,9 @@ def _atoms(texts: list[str]) -> frozenset[Atom]:
     return frozenset(map(atom_from_text, texts))
 
 
-def may_be_silent_success(transition: Transition) -> bool:
+def may_be_silent_success(
+    transition: Transition, outcome: frozenset[tuple[Atom, bool]] = frozenset()
+) -> bool:
     """Whether an action that changed nothing visible may still have succeeded: an object
     repeated among its arguments (an add and a delete of the same atom cancel, as moving
     from a room to itself), or an atom hidden before or after that could be one of its
@@ -96,8 +98,13 @@ def may_be_silent_success(transition: Transition) -> bool:
     hidden fact about an object it does not name is no effect of it, so under a partial
     view not every failure is in doubt (a pick-up that failed while the apple in the closed
     fridge was hidden is; a move that failed while that apple was hidden is not). Effects
-    quantified over other objects, or naming constants only, are not looked for."""
+    quantified over other objects, or naming constants only, are not looked for.
+    ``outcome``: atoms with the value a success would surely have left them (a learned
+    action's unconditional effects); one seen otherwise after makes the failure certain
+    (the pick-up from the closed fridge left the apple visibly not held)."""
     if transition.succeeded:
+        return False
+    if any(transition.after.value(atom) is (not value) for atom, value in outcome):
         return False
     args = transition.action.args
     return len(set(args)) < len(args) or _hides_an_effect(transition)

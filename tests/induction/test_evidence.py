@@ -49,3 +49,18 @@ def test_a_failure_is_in_doubt_only_where_a_hidden_atom_could_be_its_effect() ->
     # An object named twice: an add and a delete of one atom cancel.
     twice = GroundAction("stack", ("a", "a"))
     assert may_be_silent_success(Transition(twice, Snapshot(seen), Snapshot(seen)))
+
+
+def test_a_failure_is_certain_where_a_sure_effect_was_seen_not_to_happen() -> None:
+    # Whether the apple is clean is hidden (it could be an effect), but a pick-up would
+    # surely have left it held, and it is seen not held: the pick-up failed.
+    seen = frozenset({CLEAR})
+    about_a = Snapshot(seen, frozenset({Atom("clean", ("a",))}))
+    failed = Transition(PICK, about_a, about_a)
+    assert may_be_silent_success(failed)
+    assert not may_be_silent_success(failed, frozenset({(HOLD, True)}))
+    assert not may_be_silent_success(failed, frozenset({(CLEAR, False)}))
+    # A sure effect that is hidden, or that already held, says nothing.
+    hidden = Snapshot(seen, frozenset({HOLD}))
+    assert may_be_silent_success(Transition(PICK, hidden, hidden), frozenset({(HOLD, True)}))
+    assert may_be_silent_success(failed, frozenset({(CLEAR, True)}))

@@ -10,10 +10,26 @@ from dataclasses import replace
 from app.belief import Belief, to_domain
 from app.induction.evidence import Snapshot, Transition
 from app.induction.modules import SamplingContext
-from app.induction.symbolic.optimism import optimistic_domain, plan_optimistically
+from app.induction.symbolic.optimism import (
+    COPY_MARK,
+    RELAX_COST,
+    optimistic_domain,
+    optimistic_task,
+    plan_optimistically,
+)
 from app.induction.symbolic.sampler import SymbolicSampler, plan_with_belief
 from app.induction.symbolic.semantics import propose_semantics
-from app.pddl.model import Atom, Domain, GroundAction, Or, Problem, TypedName
+from app.pddl.model import (
+    AndEffect,
+    Atom,
+    Domain,
+    GroundAction,
+    Increase,
+    Number,
+    Or,
+    Problem,
+    TypedName,
+)
 from app.pddl.parser import parse_domain
 
 SKELETON = parse_domain(
@@ -212,3 +228,32 @@ def test_the_plan_relaxes_the_literal_in_the_goals_way_and_keeps_the_rest() -> N
     trajectory = plan_optimistically(ctx)
     assert trajectory is not None
     assert trajectory.actions == (GroundAction("pickup", ("mug", "table")),)
+
+
+def test_the_most_general_copy_costs_as_much_as_dropping_its_literals_one_by_one() -> None:
+    # At a flat price the copy with every unconfirmed literal dropped undercut plans that
+    # fetch the object first (the household's put into the cabinet from the hall, with
+    # empty hands): it must cost what its dropped literals would cost one by one, and more.
+    disjunctive = replace(
+        SKELETON, requirements=(*SKELETON.requirements, ":disjunctive-preconditions")
+    )
+    ctx = context([picked_apple()], disjunctive)
+    assert ctx.proposal is not None
+    likely = to_domain(disjunctive, ctx.belief.most_likely())
+    task = optimistic_task(
+        disjunctive, likely, ctx.problem, ctx.proposal.hypotheses, list(ctx.transitions)
+    )
+    assert task is not None
+
+    def cost(name: str) -> float:
+        effect = task.domain.action(name).effect
+        assert isinstance(effect, AndEffect) and isinstance(effect.parts[-1], Increase)
+        amount = effect.parts[-1].amount
+        assert isinstance(amount, Number)
+        return amount.value
+
+    singles = [a.name for a in task.domain.actions if a.name.startswith(f"pickup{COPY_MARK}")]
+    singles.remove(f"pickup{COPY_MARK}")
+    # (at-agent ?p), (at ?o ?p), (sliceable ?o) and (handempty), each dropped alone.
+    assert len(singles) == 4 and all(cost(name) == RELAX_COST for name in singles)
+    assert cost(f"pickup{COPY_MARK}") == RELAX_COST * (len(singles) + 1)

@@ -270,3 +270,34 @@ def test_a_constant_atom_is_no_effect_where_the_parameter_atom_explains_the_chan
     assert not any(isinstance(e, When) and "held" in str(e.effect) for e in effects), effects
     # A change of the constant atom that no parameter atom explains is still learned.
     assert Add(Atom("shiny", ("gem",))) in effects, effects
+
+
+def test_the_sure_outcome_of_a_learned_action_is_its_unconditional_effects_grounded() -> None:
+    move = parse_domain(
+        """
+        (define (domain rooms)
+          (:requirements :typing :conditional-effects)
+          (:types room)
+          (:predicates (at ?r - room) (lit ?r - room) (seen ?r - room))
+          (:action go :parameters (?from - room ?to - room)))
+        """
+    )
+    kitchen = frozenset({Atom("at", ("hall",))})
+    went = Transition(
+        GroundAction("go", ("hall", "kitchen")),
+        Snapshot(kitchen),
+        Snapshot(frozenset({Atom("at", ("kitchen",)), Atom("seen", ("kitchen",))})),
+    )
+    proposal = propose_semantics(move, [went], {"room": ("hall", "kitchen")})
+    hypothesis = proposal.hypotheses["go"]
+    action = move.action("go")
+    assert hypothesis.sure_outcome(action, GroundAction("go", ("kitchen", "hall"))) == {
+        (Atom("at", ("hall",)), True),
+        (Atom("at", ("kitchen",)), False),
+        (Atom("seen", ("hall",)), True),
+    }
+    # A room to itself: the add wins over the delete of the same atom, as in PDDL.
+    assert hypothesis.sure_outcome(action, GroundAction("go", ("hall", "hall"))) == {
+        (Atom("at", ("hall",)), True),
+        (Atom("seen", ("hall",)), True),
+    }

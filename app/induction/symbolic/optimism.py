@@ -12,8 +12,9 @@ out; or it fails, in a way no failure before could predict, and the error predic
 
 Where preconditions may be disjunctions, the plan relaxes as little as it can instead. Each
 learned action comes in copies: as believed (cost 1), without one unconfirmed literal each
-(``RELAX_COST``), and most general (``GENERAL_COST``); the planner minimises cost, so a plan
-drops a literal only where the goal needs it dropped, and walks to where the rest hold.
+(``RELAX_COST``), and most general (``RELAX_COST`` per literal dropped, and one more); the
+planner minimises cost, so a plan drops a literal only where the goal needs it dropped, and
+walks to where the rest hold.
 (Dropping everything at once made plans such as "put the tomato in the drawer from the
 other room", which test nothing the goal is waiting on.) A copy that drops a literal some
 failure proved needed also needs, instead, one of the fluent atoms false at that failure:
@@ -30,7 +31,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 from app.belief import to_domain
-from app.induction.evidence import Transition, may_be_silent_success
+from app.induction.evidence import Transition
 from app.induction.lifting import (
     Literal,
     binding,
@@ -39,7 +40,7 @@ from app.induction.lifting import (
     literal_value,
 )
 from app.induction.modules import PlannerTally, SamplingContext, Trajectory
-from app.induction.symbolic.semantics import ActionHypothesis, Capabilities
+from app.induction.symbolic.semantics import ActionHypothesis, Capabilities, in_doubt
 from app.pddl.checks import TOTAL_COST
 from app.pddl.model import (
     Action,
@@ -64,12 +65,11 @@ from app.planner import DEFAULT_SEARCH, plan
 # precondition may have (the product of its disjunctions' sizes).
 MAX_VARIANTS = 64
 RELAX_COST = 10  # a step that relies on one unconfirmed literal not being needed
-GENERAL_COST = 40  # a step on the most general hypothesis (every unconfirmed literal dropped)
 # Lama's first search ignores action costs (on ferry its plans cost 360-560 where 60-90
 # would do). Weighted A* on FF follows them and is as fast; A* itself (w=1) ran out of time
 # on ferry's compiled task where this takes a second, and LM-cut takes no axioms, which the
 # translator makes of disjunctive preconditions. At most OPTIMISTIC_TIMEOUT_S of the budget.
-OPTIMISTIC_SEARCH = "let(h, ff(), lazy_wastar([h], w=3, preferred=[h]))"
+OPTIMISTIC_SEARCH = "let(h, ff(), eager_wastar([h], w=2, preferred=[h]))"
 OPTIMISTIC_TIMEOUT_S = 10.0
 COPY_MARK = "--relax"  # copies are named <action>--relax<k>, unless the skeleton has the name
 
@@ -103,7 +103,7 @@ def optimistic_domain(
         if h is None or not h.known:
             continue
         believed = likely.action(action.name)
-        clauses = _clauses(action, h.kept, transitions)
+        clauses = _clauses(action, h.kept, transitions, h)
         general, changed = _most_general(believed, h, clauses, disjunctive)
         actions[action.name] = general
         relaxed = relaxed or changed
@@ -114,13 +114,16 @@ def optimistic_domain(
 
 
 def _clauses(
-    action: Action, literals: Sequence[Literal], transitions: Sequence[Transition]
+    action: Action,
+    literals: Sequence[Literal],
+    transitions: Sequence[Transition],
+    h: ActionHypothesis | None,
 ) -> list[list[Literal]]:
     """For each certain failure of the action, the ``literals`` false then (one of them was
     needed, if they include every true precondition)."""
     out = []
     for t in transitions:
-        if t.succeeded or t.action.name != action.name or may_be_silent_success(t):
+        if t.succeeded or t.action.name != action.name or in_doubt(t, action, h):
             continue
         clause = false_before(action, literals, t)
         if clause:
@@ -193,7 +196,7 @@ def optimistic_task(
         if action == believed:
             continue
         h = hypotheses[action.name]
-        clauses = _clauses(action, h.kept, transitions)
+        clauses = _clauses(action, h.kept, transitions, h)
         # A failure that may have been a silent success proves nothing needed, but it still
         # says where a copy would likely fail again (the pick-up from the closed fridge,
         # whose insides were hidden).
@@ -201,13 +204,18 @@ def optimistic_task(
         candidates = candidate_literals(
             skeleton, action, negative=caps.negative, equality=caps.equality
         )
-        for k, lit in enumerate(_droppable(believed, h, clauses, caps.disjunctive)):
+        droppable = _droppable(believed, h, clauses, caps.disjunctive)
+        for k, lit in enumerate(droppable):
             copy = _without(believed, lit, h, every, candidates, fluents, caps.disjunctive)
             name = f"{action.name}{COPY_MARK}{k}"
             if copy is not None and name not in taken:
                 emit(copy, name, RELAX_COST)
         if f"{action.name}{COPY_MARK}" not in taken:
-            emit(action, f"{action.name}{COPY_MARK}", GENERAL_COST)
+            # As dear as dropping its literals one by one, and one more: at a flat price, a
+            # put from the hall with empty hands (every unconfirmed literal dropped at once)
+            # undercut fetching the cup first, and tested nothing the goal waits on.
+            general_cost = RELAX_COST * (len(droppable) + 1)
+            emit(action, f"{action.name}{COPY_MARK}", general_cost)
     cost = Function(TOTAL_COST)
     domain = replace(
         general,
@@ -279,7 +287,7 @@ def _without(
         ]
         if others:
             partners.append(others)
-        elif not may_be_silent_success(t):
+        elif not in_doubt(t, believed, h):
             return None
     gone = {str(dropped.formula())} | {str(p.negated().formula()) for c in partners for p in c}
     keep: list[Formula] = [p for p in _parts(believed.precondition) if str(p) not in gone]
@@ -324,7 +332,7 @@ def informative(
             false_now = {
                 lit for lit in literals if literal_value(lit, b, state, frozenset()) is False
             }
-            clauses = _clauses(action, literals, transitions)
+            clauses = _clauses(action, literals, transitions, hypotheses[step.name])
             return not any(set(c) <= false_now for c in clauses)
         state = optimistic.apply(state, compiled)
     return True

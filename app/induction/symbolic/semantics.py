@@ -23,7 +23,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
-from app.induction.evidence import Transition
+from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import (
     Literal,
     action_terms,
@@ -48,6 +48,7 @@ from app.pddl.model import (
     Effect,
     ForallEffect,
     Formula,
+    GroundAction,
     Not,
     Or,
     TypedName,
@@ -97,6 +98,33 @@ class ActionHypothesis:
     @property
     def known(self) -> bool:
         return self.successes > 0
+
+    def sure_outcome(self, action: Action, ground: GroundAction) -> frozenset[tuple[Atom, bool]]:
+        """What a success of ``ground`` would surely leave: the learned unconditional
+        effects, grounded, each with its value after (an add wins over a delete of the same
+        atom, as in PDDL). Empty for an action never seen to succeed."""
+        adds: set[Atom] = set()
+        deletes: set[Atom] = set()
+        b = binding(action, ground)
+        pending = list(self.effect)
+        while pending:
+            effect = pending.pop()
+            if isinstance(effect, AndEffect):
+                pending.extend(effect.parts)
+            elif isinstance(effect, Add):
+                adds.add(ground_atom(effect.atom, b))
+            elif isinstance(effect, Delete):
+                deletes.add(ground_atom(effect.atom, b))
+        return frozenset({(a, True) for a in adds} | {(d, False) for d in deletes - adds})
+
+
+def in_doubt(failure: Transition, action: Action, hypothesis: ActionHypothesis | None) -> bool:
+    """Whether a failure may have been a success that showed nothing (see
+    :func:`may_be_silent_success`), judged also by what a success of the learned action
+    would surely have left."""
+    if hypothesis is None or not hypothesis.known:
+        return may_be_silent_success(failure)
+    return may_be_silent_success(failure, hypothesis.sure_outcome(action, failure.action))
 
 
 @dataclass(frozen=True)
