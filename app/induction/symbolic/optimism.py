@@ -31,7 +31,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 from app.belief import to_domain
-from app.induction.evidence import Transition
+from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import (
     Literal,
     binding,
@@ -103,7 +103,7 @@ def optimistic_domain(
         if h is None or not h.known:
             continue
         believed = likely.action(action.name)
-        clauses = _clauses(action, h.kept, transitions, h)
+        clauses = _clauses(action, h.kept, transitions)
         general, changed = _most_general(believed, h, clauses, disjunctive)
         actions[action.name] = general
         relaxed = relaxed or changed
@@ -117,13 +117,20 @@ def _clauses(
     action: Action,
     literals: Sequence[Literal],
     transitions: Sequence[Transition],
-    h: ActionHypothesis | None,
+    h: ActionHypothesis | None = None,
 ) -> list[list[Literal]]:
     """For each certain failure of the action, the ``literals`` false then (one of them was
-    needed, if they include every true precondition)."""
+    needed, if they include every true precondition). Two questions: which literal a
+    failure proves needed (no ``h``), where a fact hidden over the action's arguments may
+    have been the missing one, so such a failure proves nothing; and whether a plan would
+    fail as an earlier one did (with ``h``), where a failure counts if a success would
+    surely have shown (the mug seen not held after the pick-up from the closed cabinet).
+    Counting those as proofs cost masked logistics 0.5 of F1."""
     out = []
     for t in transitions:
-        if t.succeeded or t.action.name != action.name or in_doubt(t, action, h):
+        if t.succeeded or t.action.name != action.name:
+            continue
+        if may_be_silent_success(t) if h is None else in_doubt(t, action, h):
             continue
         clause = false_before(action, literals, t)
         if clause:
@@ -196,7 +203,7 @@ def optimistic_task(
         if action == believed:
             continue
         h = hypotheses[action.name]
-        clauses = _clauses(action, h.kept, transitions, h)
+        clauses = _clauses(action, h.kept, transitions)
         # A failure that may have been a silent success proves nothing needed, but it still
         # says where a copy would likely fail again (the pick-up from the closed fridge,
         # whose insides were hidden).

@@ -24,7 +24,7 @@ from operator import itemgetter
 from typing import Generic, TypeVar
 
 from app.belief import to_domain
-from app.induction.evidence import Transition
+from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import Literal, candidate_literals, false_before
 from app.induction.modules import PlannerTally, SamplingContext, Trajectory
 from app.induction.symbolic.approach import addable, effect_leaves, learned_only, way_to
@@ -39,7 +39,7 @@ from app.induction.symbolic.classes import (
 from app.induction.symbolic.kin import kin_of
 from app.induction.symbolic.names import named_capabilities, result_slots
 from app.induction.symbolic.optimism import plan_optimistically
-from app.induction.symbolic.semantics import ActionHypothesis, in_doubt
+from app.induction.symbolic.semantics import ActionHypothesis
 from app.induction.symbolic.situation import SeenSituations
 from app.pddl.evaluation import conjuncts
 from app.pddl.grounding import Grounder, ObjectTable
@@ -589,9 +589,8 @@ class _Schema:
         # from such a no-op would prune the very groundings that work.
         # A failure that may have been a success with nothing to show (effects over a
         # repeated object cancel; the change was hidden) only makes its clause likely.
-        in_question = [in_doubt(f, action, hypothesis) for f in own]
-        doubtful = [f for f, d in zip(own, in_question, strict=True) if d]
-        certain = [f for f, d in zip(own, in_question, strict=True) if not d]
+        doubtful = [f for f in own if may_be_silent_success(f)]
+        certain = [f for f in own if not may_be_silent_success(f)]
         hard = _minimal(_failure_clauses(action, candidates, certain))
         soft = [
             c
