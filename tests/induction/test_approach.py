@@ -230,3 +230,15 @@ def test_a_try_far_likelier_to_work_is_walked_to_before_an_unlikely_one_here() -
         assert world.is_applicable(state, step), step
         state = world.apply(state, step)
     assert Atom("cold", ("o",)) in state
+
+
+def test_no_way_whose_first_step_already_failed_in_a_state_like_this() -> None:
+    # As in the first test, but the walk the way starts with failed here before (under a
+    # mask the believed state can be stale): the same way would fail the same way again.
+    transitions, state = history()
+    trajectory = explore(context(transitions, state), random.Random(0))
+    first = trajectory.actions[0]
+    assert first.name == "walk"
+    stuck = [*transitions, Transition(first, Snapshot(state), Snapshot(state))]
+    again = explore(context(stuck, state), random.Random(0))
+    assert not again.actions or again.actions[0] != first

@@ -257,3 +257,20 @@ def test_the_most_general_copy_costs_as_much_as_dropping_its_literals_one_by_one
     # (at-agent ?p), (at ?o ?p), (sliceable ?o) and (handempty), each dropped alone.
     assert len(singles) == 4 and all(cost(name) == RELAX_COST for name in singles)
     assert cost(f"pickup{COPY_MARK}") == RELAX_COST * (len(singles) + 1)
+
+
+def test_a_plan_whose_step_failed_in_a_state_like_this_is_not_taken_again() -> None:
+    # The apple was picked up once, and the agent is back where that worked: the believed
+    # plan for holding the apple is to pick it up. Had that pick-up already failed here
+    # (a silent no-op under a partial view, noise), executing it again would change
+    # nothing, and the same plan would come back every iteration.
+    goal = Atom("holding", ("apple",))
+    problem = Problem("p", "kitchen", OBJECTS, INIT, goal)
+    names = {"obj": ("apple", "mug"), "place": ("table", "counter")}
+    ctx = learner_context(SKELETON, [picked_apple()], names, problem)
+    planned = plan_with_belief(ctx, random.Random(0))
+    assert planned is not None
+    assert planned.actions == (GroundAction("pickup", ("apple", "table")),)
+    history = [picked_apple(), failed("apple", "table")]
+    ctx = learner_context(SKELETON, history, names, problem)
+    assert plan_with_belief(ctx, random.Random(0)) is None

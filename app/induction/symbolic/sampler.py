@@ -109,9 +109,31 @@ def plan_with_belief(
             k = min(context.horizon, len(steps))
             if valid_prefix(likely, context.problem, steps, k) < k:
                 continue
+        if _repeats_a_failure(likely, context, steps):
+            continue
         source = "partial-plan" if result.partial else "planner"
         return Trajectory(tuple(steps), source, result.message)
     return None
+
+
+def _repeats_a_failure(
+    likely: Domain, context: SamplingContext, steps: Sequence[GroundAction]
+) -> bool:
+    """Whether a step of the plan, followed by the believed domain, already failed in a
+    state that looked like the one it would start from: executed, it would fail there
+    again, and nothing would change. (Masked floortile's plan began with a colour change
+    to the colour held, a no-op that may be a silent success, so it taught nothing, and
+    the same plan came back 200 times.)"""
+    failures = _Failures(context.transitions)
+    simulator = Simulator(likely, context.problem)
+    state = simulator.initial_state
+    for step in steps:
+        if failures.ruled_out(state, step):
+            return True
+        if not simulator.is_applicable(state, step):
+            return False  # where the believed domain parts from the plan, it cannot say
+        state = simulator.apply(state, step)
+    return False
 
 
 # --------------------------------------------------------------------------- exploration
@@ -260,8 +282,8 @@ def _approach_untried(
         way = way_to(likely, context.problem, known, goal)
         if not way:
             continue
-        end = _end_state(simulator, state, way)
-        if failed_here.ruled_out(end, g):
+        end = _walked(simulator, state, way, failed_here)
+        if end is None or failed_here.ruled_out(end, g):
             continue
         if here is not None:
             # Judged again where the way ends: it may undo a fact the try relies on.
@@ -300,11 +322,20 @@ def _never_together(transitions: Sequence[Transition]) -> Callable[[_Key, _Key],
     return clash
 
 
-def _end_state(
-    simulator: Simulator, state: frozenset[Atom], way: Sequence[GroundAction]
-) -> frozenset[Atom]:
-    """Where ``way`` leads by the believed domain (it was planned on it: every step applies)."""
+def _walked(
+    simulator: Simulator,
+    state: frozenset[Atom],
+    way: Sequence[GroundAction],
+    failed_here: _Failures,
+) -> frozenset[Atom] | None:
+    """Where ``way`` leads by the believed domain (it was planned on it: every step
+    applies); None when one of its steps already failed in a state that looked like the one
+    it would start from. (Under a mask, masked floortile walked the same way 279 times:
+    its first move failed each time, the believed state being stale, and nothing else
+    changed.)"""
     for step in way:
+        if failed_here.ruled_out(state, step):
+            return None
         state = simulator.apply(state, step)
     return state
 
