@@ -186,13 +186,13 @@ def test_where_preconditions_may_be_disjunctions_a_proved_negative_literal_is_no
     assert plan_optimistically(ctx) is None
 
 
-# The shelves with an action that opens a receptacle.
-CUPBOARD = parse_domain(
-    SHELVES_TEXT.replace("(domain shelves)", "(domain cupboard)").replace(
-        "(:action put :parameters (?o - obj ?r - rec)))",
-        "(:action put :parameters (?o - obj ?r - rec)) (:action open :parameters (?r - rec)))",
-    )
+# The shelves with actions that open and close a receptacle.
+CUPBOARD_TEXT = SHELVES_TEXT.replace("(domain shelves)", "(domain cupboard)").replace(
+    "(:action put :parameters (?o - obj ?r - rec)))",
+    "(:action put :parameters (?o - obj ?r - rec)) (:action open :parameters (?r - rec))"
+    " (:action close :parameters (?r - rec)))",
 )
+CUPBOARD = parse_domain(CUPBOARD_TEXT)
 
 
 def test_the_copy_without_a_proved_negative_literal_needs_its_partner_and_the_plan_makes_it() -> (
@@ -274,3 +274,36 @@ def test_a_plan_whose_step_failed_in_a_state_like_this_is_not_taken_again() -> N
     history = [picked_apple(), failed("apple", "table")]
     ctx = learner_context(SKELETON, history, names, problem)
     assert plan_with_belief(ctx, random.Random(0)) is None
+
+
+def test_the_most_general_copy_needs_a_partner_where_two_dropped_literals_explain_a_failure() -> (
+    None
+):
+    # The apple (red) was put on the table; the pear (not red) then failed to go into the
+    # closed cabinet: (red ?o) and (not (openable ?r)) were both false, so no copy without
+    # one literal can put the pear there. The most general copy drops both, and must then
+    # need (opened ?r) like the single copies: the plan opens the cabinet first.
+    skeleton = parse_domain(
+        CUPBOARD_TEXT.replace("(opened ?r - rec)", "(opened ?r - rec) (red ?o - obj)")
+    )
+    objects = (*SHELF_OBJECTS, TypedName("pear", ("obj",)))
+    red_apple = HOLDING | {Atom("red", ("apple",))}
+    on_table = (red_apple - {Atom("holding", ("apple",))}) | {Atom("in", ("apple", "table"))}
+    pear = (on_table | {Atom("holding", ("pear",))}) - {Atom("holding", ("apple",))}
+    opened = pear | {Atom("opened", ("cabinet",))}
+    history = [
+        Transition(
+            GroundAction("put", ("apple", "table")), Snapshot(red_apple), Snapshot(on_table)
+        ),
+        Transition(GroundAction("put", ("pear", "cabinet")), Snapshot(pear), Snapshot(pear)),
+        Transition(GroundAction("open", ("cabinet",)), Snapshot(pear), Snapshot(opened)),
+        Transition(GroundAction("close", ("cabinet",)), Snapshot(opened), Snapshot(pear)),
+    ]
+    problem = Problem("p", skeleton.name, objects, pear, Atom("in", ("pear", "cabinet")))
+    names = {"obj": ("apple", "pear"), "rec": ("table", "cabinet")}
+    trajectory = plan_optimistically(learner_context(skeleton, history, names, problem))
+    assert trajectory is not None
+    assert trajectory.actions == (
+        GroundAction("open", ("cabinet",)),
+        GroundAction("put", ("pear", "cabinet")),
+    )

@@ -213,16 +213,20 @@ def optimistic_task(
         )
         droppable = _droppable(believed, h, clauses, caps.disjunctive)
         for k, lit in enumerate(droppable):
-            copy = _without(believed, lit, h, every, candidates, fluents, caps.disjunctive)
+            copy = _without(believed, [lit], h, every, candidates, fluents, caps.disjunctive)
             name = f"{action.name}{COPY_MARK}{k}"
             if copy is not None and name not in taken:
                 emit(copy, name, RELAX_COST)
-        if f"{action.name}{COPY_MARK}" not in taken:
+        # The most general copy needs partners as the single ones do (the mug in the closed
+        # cabinet, not sliceable: no copy without one literal picks it up there, and this
+        # one must open the cabinet first).
+        general_copy = _without(believed, droppable, h, every, candidates, fluents, True)
+        if general_copy is not None and f"{action.name}{COPY_MARK}" not in taken:
             # As dear as dropping its literals one by one, and one more: at a flat price, a
             # put from the hall with empty hands (every unconfirmed literal dropped at once)
             # undercut fetching the cup first, and tested nothing the goal waits on.
             general_cost = RELAX_COST * (len(droppable) + 1)
-            emit(action, f"{action.name}{COPY_MARK}", general_cost)
+            emit(general_copy, f"{action.name}{COPY_MARK}", general_cost)
     cost = Function(TOTAL_COST)
     domain = replace(
         general,
@@ -270,38 +274,45 @@ def _droppable(
 
 def _without(
     believed: Action,
-    dropped: Literal,
+    dropped: Sequence[Literal],
     h: ActionHypothesis,
     failures: Sequence[Transition],
     candidates: Sequence[Literal],
     fluents: frozenset[str],
     disjunctive: bool,
 ) -> Action | None:
-    """``believed`` without the literal ``dropped``. A failure where it was the only kept
-    literal false needs, in its place, one of the positive fluent literals false then (its
-    partner in an ``or``: something to make true), whose negations the copy drops too. None
-    when a certain failure leaves no partner: the copy would fail as it did. Without
-    disjunctions there is no partner to need: a certain failure would have proved
-    ``dropped`` needed, and a doubtful one may have been a success."""
-    partners: list[list[Literal]] = []
+    """``believed`` without the literals ``dropped``. A failure that no literal the copy
+    still needs explains (every kept literal false then is dropped, or was never needed)
+    needs, in their place, one of those kept literals not dropped or one of the positive
+    fluent literals false then (a partner in an ``or``: something to make true), whose
+    negations the copy drops too. None when a certain failure leaves no such option: the
+    copy would fail as it did. Without disjunctions there is no partner to need: a certain
+    failure would have proved a dropped literal needed, and a doubtful one may have been a
+    success."""
+    gone = {str(lit.formula()) for lit in dropped}
+    still = {str(p) for p in _parts(believed.precondition)} - gone
+    options: list[frozenset[Literal]] = []
     for t in failures:
-        if not disjunctive or false_before(believed, h.kept, t) != [dropped]:
+        if not disjunctive:
             continue
-        others = [
+        false_kept = false_before(believed, h.kept, t)
+        if not false_kept or any(str(lit.formula()) in still for lit in false_kept):
+            continue  # unexplained, or explained by a literal the copy keeps
+        partners = [
             lit
             for lit in false_before(believed, candidates, t)
             if lit.positive and not lit.equality and lit.atom.predicate in fluents
         ]
-        if others:
-            partners.append(others)
+        choice = frozenset(lit for lit in false_kept if str(lit.formula()) not in gone)
+        choice |= frozenset(partners)
+        if choice:
+            options.append(choice)
         elif not in_doubt(t, believed, h):
             return None
-    gone = {str(dropped.formula())} | {str(p.negated().formula()) for c in partners for p in c}
+    gone |= {str(p.negated().formula()) for c in options for p in c if p.positive}
     keep: list[Formula] = [p for p in _parts(believed.precondition) if str(p) not in gone]
     variants = 1
-    for clause in sorted(
-        {frozenset(c) for c in partners}, key=lambda c: (len(c), sorted(map(str, c)))
-    ):
+    for clause in sorted(set(options), key=lambda c: (len(c), sorted(map(str, c)))):
         if variants * len(clause) > MAX_VARIANTS:
             break
         variants *= len(clause)
