@@ -220,7 +220,9 @@ def optimistic_task(
         # The most general copy needs partners as the single ones do (the mug in the closed
         # cabinet, not sliceable: no copy without one literal picks it up there, and this
         # one must open the cabinet first).
-        general_copy = _without(believed, droppable, h, every, candidates, fluents, True)
+        general_copy = _without(
+            believed, droppable, h, every, candidates, fluents, caps.disjunctive
+        )
         if general_copy is not None and f"{action.name}{COPY_MARK}" not in taken:
             # As dear as dropping its literals one by one, and one more: at a flat price, a
             # put from the hall with empty hands (every unconfirmed literal dropped at once)
