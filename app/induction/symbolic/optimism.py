@@ -68,7 +68,9 @@ RELAX_COST = 10  # a step that relies on one unconfirmed literal not being neede
 # Lama's first search ignores action costs (on ferry its plans cost 360-560 where 60-90
 # would do). Weighted A* on FF follows them and is as fast; A* itself (w=1) ran out of time
 # on ferry's compiled task where this takes a second, and LM-cut takes no axioms, which the
-# translator makes of disjunctive preconditions. At most OPTIMISTIC_TIMEOUT_S of the budget.
+# translator makes of disjunctive preconditions. Eager, not lazy: lazy search's plans cost
+# three or four times the cheapest (the household's put into the cabinet from the hall).
+# At most OPTIMISTIC_TIMEOUT_S of the budget.
 OPTIMISTIC_SEARCH = "let(h, ff(), eager_wastar([h], w=2, preferred=[h]))"
 OPTIMISTIC_TIMEOUT_S = 10.0
 COPY_MARK = "--relax"  # copies are named <action>--relax<k>, unless the skeleton has the name

@@ -124,16 +124,9 @@ def _repeats_a_failure(
     again, and nothing would change. (Masked floortile's plan began with a colour change
     to the colour held, a no-op that may be a silent success, so it taught nothing, and
     the same plan came back 200 times.)"""
-    failures = _Failures(context.transitions)
     simulator = Simulator(likely, context.problem)
-    state = simulator.initial_state
-    for step in steps:
-        if failures.ruled_out(state, step):
-            return True
-        if not simulator.is_applicable(state, step):
-            return False  # where the believed domain parts from the plan, it cannot say
-        state = simulator.apply(state, step)
-    return False
+    failures = _Failures(context.transitions)
+    return _walked(simulator, simulator.initial_state, steps, failures) is None
 
 
 # --------------------------------------------------------------------------- exploration
@@ -328,14 +321,16 @@ def _walked(
     way: Sequence[GroundAction],
     failed_here: _Failures,
 ) -> frozenset[Atom] | None:
-    """Where ``way`` leads by the believed domain (it was planned on it: every step
-    applies); None when one of its steps already failed in a state that looked like the one
-    it would start from. (Under a mask, masked floortile walked the same way 279 times:
-    its first move failed each time, the believed state being stale, and nothing else
-    changed.)"""
+    """Where ``way`` leads by the believed domain, as far as it accepts the steps (beyond,
+    it cannot say); None when one of those steps already failed in a state that looked like
+    the one it would start from. (Under a mask, masked floortile walked the same way 279
+    times: its first move failed each time, the believed state being stale, and nothing
+    else changed.)"""
     for step in way:
         if failed_here.ruled_out(state, step):
             return None
+        if not simulator.is_applicable(state, step):
+            break
         state = simulator.apply(state, step)
     return state
 

@@ -35,6 +35,7 @@ from app.induction.lifting import (
     literal_value,
     literals_of,
 )
+from app.induction.symbolic.approach import effect_leaves
 from app.induction.symbolic.kin import distinctive, kin_of
 from app.induction.symbolic.witness import witnessed_condition
 from app.pddl.model import (
@@ -103,18 +104,10 @@ class ActionHypothesis:
         """What a success of ``ground`` would surely leave: the learned unconditional
         effects, grounded, each with its value after (an add wins over a delete of the same
         atom, as in PDDL). Empty for an action never seen to succeed."""
-        adds: set[Atom] = set()
-        deletes: set[Atom] = set()
         b = binding(action, ground)
-        pending = list(self.effect)
-        while pending:
-            effect = pending.pop()
-            if isinstance(effect, AndEffect):
-                pending.extend(effect.parts)
-            elif isinstance(effect, Add):
-                adds.add(ground_atom(effect.atom, b))
-            elif isinstance(effect, Delete):
-                deletes.add(ground_atom(effect.atom, b))
+        leaves = effect_leaves(AndEffect(self.effect), conditional=False)
+        adds = {ground_atom(e.atom, b) for e in leaves if isinstance(e, Add)}
+        deletes = {ground_atom(e.atom, b) for e in leaves if isinstance(e, Delete)}
         return frozenset({(a, True) for a in adds} | {(d, False) for d in deletes - adds})
 
 
