@@ -117,6 +117,10 @@ class Environment(ABC):
     # A reset-free environment (a real scene with nobody to restore it) is reset once, at
     # the start; the loop then never resets it and plans from what it sees now.
     reset_free: bool = False
+    # Where the environment's success measure counts a goal only if reached within this many
+    # steps of the last reset (Overcooked's Win), the loop plans from a reset rather than
+    # serve the goal late.
+    episode_horizon: int | None = None
 
     def __init__(self) -> None:
         self._steps_taken = 0

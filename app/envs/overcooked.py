@@ -243,6 +243,7 @@ class Layout:
 class OvercookedEnvironment(Environment):
     name = "overcooked"
     observability = Observability.FULL
+    episode_horizon = WIN_HORIZON  # Win counts a soup served within it
 
     def __init__(self, seed: int = 0) -> None:
         super().__init__()

@@ -3,7 +3,8 @@ and the server side, ``psalmv env-serve``, for any registered environment.
 
 The protocol (JSON over HTTP; the schema is in docs/remote.md):
 
-    GET  /describe   -> {"name", "observability", "reset_free": bool, "skeleton": PDDL,
+    GET  /describe   -> {"name", "observability", "reset_free": bool,
+                         "episode_horizon": int | null, "skeleton": PDDL,
                          "task_text", "survey": ["(action ...)"],
                          "oracle_goal": PDDL formula | null,
                          "ground_truth": {"domain", "problem"} | null  (evaluation only)}
@@ -90,6 +91,7 @@ def describe_json(env: Environment) -> dict[str, Any]:
         "name": env.name,
         "observability": str(env.observability),
         "reset_free": env.reset_free,
+        "episode_horizon": env.episode_horizon,
         "survey": [str(a) for a in env.survey()],
         "skeleton": write_domain(env.skeleton()),
         "task_text": env.task_text,
@@ -113,6 +115,8 @@ class RemoteEnvironment(Environment):
         self.name = f"remote:{description.get('name', '?')}"
         self.observability = Observability(description.get("observability", "full"))
         self.reset_free = bool(description.get("reset_free", False))
+        horizon = description.get("episode_horizon")
+        self.episode_horizon = int(horizon) if horizon is not None else None
         from app.induction.evidence import ground_action
 
         self._survey = tuple(ground_action(str(a)) for a in description.get("survey") or ())

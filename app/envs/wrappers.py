@@ -13,6 +13,7 @@ class DelegatingEnvironment(Environment):
         self.name = inner.name
         self.observability = inner.observability
         self.reset_free = inner.reset_free
+        self.episode_horizon = inner.episode_horizon
 
     def _reset(self, seed: int | None) -> Observation:
         return self.inner.reset(seed)

@@ -129,6 +129,13 @@ def _end(state: LoopState, status: Status, message: str) -> LoopState:
     return _finish(state, status, message)
 
 
+def _over_horizon(env: Environment, steps_since_reset: int) -> bool:
+    """Whether a goal reached after this many steps since the reset is too late for the
+    environment's own success measure (see ``Environment.episode_horizon``)."""
+    horizon = env.episode_horizon
+    return horizon is not None and not env.reset_free and steps_since_reset > horizon
+
+
 def _reset_seed(config: LoopConfig, resets: int) -> int:
     return config.seed * 1009 + resets
 
@@ -316,6 +323,7 @@ def _execute(state: LoopState, world: World) -> tuple[LoopState, Record]:
     solution, goal_nes = state.solution, state.goal_nes
     stepwise = state.config.stepwise_check or world.env.reset_free
     surprise: list[str] = []
+    late = False
     for action in state.trajectory.actions:
         if nes >= state.config.max_steps:
             break
@@ -330,6 +338,11 @@ def _execute(state: LoopState, world: World) -> tuple[LoopState, Record]:
             surprise = _surprise(likely, problem, estimate, transition)
         estimate = _next_estimate(state.config, likely, problem, estimate, transition, after)
         current = after
+        if result.done and solution is None and _over_horizon(world.env, len(since_reset)):
+            # Reached too long after the reset for the environment's measure to count it:
+            # validation plans the goal run again from a reset.
+            late = True
+            break
         if result.done and solution is None:
             done = True
             recent = transitions[len(transitions) - len(since_reset) :]
@@ -358,6 +371,7 @@ def _execute(state: LoopState, world: World) -> tuple[LoopState, Record]:
         "failed_at": executed - 1 if failure else None,
         "validating": state.validating,
         "done": done,
+        **({"late_goal": True} if late else {}),
         **({"unexpected": surprise, "unexpected_at": executed - 1} if surprise else {}),
     }
     if done and not state.config.explore_after_goal:
@@ -486,19 +500,31 @@ def _validate(state: LoopState, world: World) -> tuple[LoopState, Record]:
         "limit_s": limit,
     }
     timeouts = state.planner_timeouts + (result.status is PlannerStatus.TIMEOUT)
-    restart = (
-        result.status is PlannerStatus.UNSOLVABLE
-        and bool(state.since_reset)
-        and not world.env.reset_free
+    # Exploring may have used up what the goal needs (sandwiches eaten, tiles painted, a box
+    # in a corner), or the steps the environment's measure allows since the reset: the goal
+    # may still be reachable, in time, from the initial state.
+    unsolvable = result.status is PlannerStatus.UNSOLVABLE
+    late = (
+        result.solved
+        and result.plan is not None
+        and _over_horizon(world.env, len(state.since_reset) + len(result.plan.steps))
     )
+    restart = (unsolvable or late) and bool(state.since_reset) and not world.env.reset_free
     if restart:
-        # Exploring may have used up what the goal needs (sandwiches eaten, tiles painted,
-        # a box in a corner): the goal may still be reachable from the initial state.
         assert state.problem is not None
-        result = plan(domain, state.problem, timeout_s=limit, partial=False)
-        timeouts += result.status is PlannerStatus.TIMEOUT
-        record["from_initial_state"] = str(result.status)
-        record["time_s"] = round(record["time_s"] + result.time_s, 3)
+        again = plan(domain, state.problem, timeout_s=limit, partial=False)
+        timeouts += again.status is PlannerStatus.TIMEOUT
+        record["from_initial_state"] = str(again.status)
+        record["time_s"] = round(record["time_s"] + again.time_s, 3)
+        in_time = (
+            again.solved
+            and again.plan is not None
+            and not _over_horizon(world.env, len(again.plan.steps))
+        )
+        if unsolvable or in_time:
+            result = again
+        else:
+            restart = False  # no better from a reset: go on from here
     if result.solved and result.plan is not None and result.plan.steps:
         record["plan"] = [str(a) for a in result.plan.steps]
         trajectory = Trajectory(tuple(result.plan.steps), "validation")

@@ -74,7 +74,7 @@ def test_a_run_through_the_remote_pair_equals_the_local_run(
     local = make_environment("blocksworld", {"task": 1})
     assert remote.task_text == local.task_text
     assert remote.skeleton() == local.skeleton()
-    assert remote.reset_free is False
+    assert remote.reset_free is False and remote.episode_horizon is None
     got = induce(remote, LoopConfig(seed=0)).summary()
     want = induce(local, LoopConfig(seed=0)).summary()
     for key in ("status", "f1", "nes", "nr", "iterations", "plan", "domain_pddl"):
@@ -110,6 +110,14 @@ def test_a_reset_free_environment_says_so_in_its_description() -> None:
     env = make_environment("blocksworld", {"reset_free": True})
     assert describe_json(env)["reset_free"] is True
     assert describe_json(make_environment("blocksworld", {}))["reset_free"] is False
+
+
+def test_an_episode_horizon_is_described_where_the_measure_has_one() -> None:
+    from app.envs.remote import describe_json
+
+    pytest.importorskip("overcooked_ai_py")
+    assert describe_json(make_environment("overcooked", {}))["episode_horizon"] == 100
+    assert describe_json(make_environment("blocksworld", {}))["episode_horizon"] is None
 
 
 def test_the_survey_of_a_partially_seen_environment_is_described_and_passed_on() -> None:

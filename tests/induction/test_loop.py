@@ -222,6 +222,23 @@ def test_the_stepwise_check_is_off_by_default_and_on_by_option() -> None:
     assert surprised(LoopConfig(seed=0, hard_evidence=False, max_steps=150, stepwise_check=True))
 
 
+def test_a_goal_reached_too_late_for_the_measure_is_planned_again_from_a_reset() -> None:
+    """Overcooked's Win counts a soup served within 100 steps of the reset. Where an
+    environment says so, the goal run is planned from a reset whenever the plan from here
+    would end past that horizon."""
+    baseline = induce(blocks_env(), LoopConfig(seed=0)).state
+    assert baseline.status is Status.SUCCEEDED and baseline.nr == 0
+    horizon = 15
+    assert len(baseline.since_reset) > horizon  # so the horizon changes something
+    env = blocks_env()
+    env.episode_horizon = horizon
+    state = induce(env, LoopConfig(seed=0)).state
+    assert state.status is Status.SUCCEEDED, state.message
+    assert state.nr >= 1 and len(state.since_reset) <= horizon
+    planned = [r for r in state.records if r.get("from_initial_state") == "solved"]
+    assert planned and len(planned[-1]["plan"]) <= horizon
+
+
 # Pigeonhole: twelve pigeons, eleven holes. Solvable under the delete relaxation and not ruled out
 # by Fast Downward's mutexes, so the planner can only time out on it, on any machine.
 _PIGEONS_DOMAIN = """(define (domain pigeons) (:requirements :strips)
