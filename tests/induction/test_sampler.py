@@ -4,13 +4,10 @@ from __future__ import annotations
 
 import random
 
-import pytest
-
 from app.belief import Belief
 from app.induction.evidence import Snapshot, Transition
 from app.induction.lifting import Literal
 from app.induction.modules import SamplingContext
-from app.induction.symbolic import sampler
 from app.induction.symbolic.sampler import (
     _Failures,
     _initial_named,
@@ -305,31 +302,3 @@ def test_a_one_letter_parameter_is_likely_of_the_class_named_from_its_letter() -
     right = schema.score(GroundAction("turn_to", ("sat1", "star", "moon")), keys)
     wrong = schema.score(GroundAction("turn_to", ("star", "sat1", "moon")), keys)
     assert right is not None and wrong is not None and right[0] > wrong[0]
-
-
-def test_an_untried_action_too_unlikely_to_work_waits_while_the_known_ones_reach_new_ground(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    # Overcooked's left and right never apply; they were tried at odds of 1 in 10^7 in every
-    # new state. Below the floor (once the action has failed often enough) an untried
-    # grounding ranks as blocked: the known actions first walk to a state never seen.
-    at_a, at_b = Snapshot(shuttle_state("a")), Snapshot(shuttle_state("b"))
-    c_linked = frozenset({*at_a.true_atoms, Atom("link", ("b", "c"))})
-    go_ab, go_ba = GroundAction("go", ("a", "b")), GroundAction("go", ("b", "a"))
-    history = [
-        Transition(go_ab, at_a, at_b),
-        Transition(go_ba, at_b, at_a),
-        Transition(go_ba, at_a, at_a),
-        Transition(go_ab, at_b, at_b),
-        Transition(GroundAction("work", ("b",)), at_a, at_a),
-    ]
-
-    def first_action() -> GroundAction:
-        context = untyped_context(SHUTTLE, ("a", "b", "c"), c_linked, Atom("done", ("a",)), history)
-        return explore(context, random.Random(0)).actions[0]
-
-    assert first_action().name == "work"  # likely enough: tried at once
-    # Every untried grounding below the floor, from the first failure on.
-    monkeypatch.setattr(sampler, "UNLIKELY", 0.0)
-    monkeypatch.setattr(sampler, "FLOOR_AFTER", 1)
-    assert first_action().name == "go"

@@ -267,9 +267,7 @@ def _approach_untried(
         schema = schemas[action.name]
         for g in _candidates(schema, action, groundings, table, keys):
             found = schema.approach(g, keys, can_add, clash)
-            if found is None or schema.unlikely(found[0], UNLIKELY):
-                continue  # not worth a way either
-            if here is None or _per_step(found) > here:
+            if found is not None and (here is None or _per_step(found) > here):
                 rank = found[0] + schema.goal_bonus(g, keys)
                 options.append((rank, str(g), g, found[1]))
     options.sort(key=lambda o: (-o[0], o[1]))
@@ -567,7 +565,7 @@ def _best_action(
         for g in candidates:
             if g in chosen or failed_here.ruled_out(state, g):
                 continue
-            scored = schema.score(g, keys, UNLIKELY if blocking else -math.inf)
+            scored = schema.score(g, keys)
             if scored is None:
                 continue
             score, predictable = scored
@@ -612,7 +610,6 @@ class _Schema:
         ]
         candidates = candidate_literals(domain, action, negative=False, equality=False)
         own = [f for f in failures if f.action.name == action.name]
-        self.failures = len(own)
         # Positive literals only: an action that changed nothing may have succeeded with no
         # effect to show (a lift stopping where nobody waits), and "it needed (not p)" read
         # from such a no-op would prune the very groundings that work.
@@ -824,17 +821,9 @@ class _Schema:
             logp += math.log(_clause_chance(alive, is_soft))
         return logp - (0.0 if len(set(args)) == len(args) else REPEATED_PENALTY)
 
-    def unlikely(self, logp: float, floor: float) -> bool:
-        """Whether a log-chance of working is too low to be worth a step (see ``score``)."""
-        return logp < floor and self.failures >= FLOOR_AFTER
-
     def score(
-        self, g: GroundAction, keys: set[tuple[str, tuple[str, ...]]], floor: float = -math.inf
+        self, g: GroundAction, keys: set[tuple[str, tuple[str, ...]]]
     ) -> tuple[tuple[int, float], bool] | None:
-        """Tier and rank of trying ``g`` here, and whether its outcome is predictable. An
-        untried grounding whose log-chance is below ``floor`` ranks as blocked once the
-        action has failed :data:`FLOOR_AFTER` times (before, the chance says little: alfred's
-        first tries work at odds of 1 in 10^5)."""
         args = g.args
         repeated = 0.0 if len(set(args)) == len(args) else REPEATED_PENALTY
         if not self.known:
@@ -843,8 +832,7 @@ class _Schema:
                 return None
             # Actions tend to chain on the objects the last action just changed.
             focus = RECENT_BONUS * len(self.recent.intersection(args))
-            tier = TIER_BLOCKED if self.unlikely(logp, floor) else TIER_UNKNOWN
-            return (tier, logp + focus + self.goal_bonus(g, keys)), False
+            return (TIER_UNKNOWN, logp + focus + self.goal_bonus(g, keys)), False
         values = [(key(args) in keys) == positive for key, positive in self.compiled]
         false = [i for i, v in enumerate(values) if not v]
         assert self.hypothesis is not None
@@ -866,12 +854,6 @@ GOAL_BONUS = 2.0  # log-odds for an untried action named as making an unmet goal
 REPEATED_PENALTY = 5.0  # a grounding naming one object twice (rarely what an action needs)
 APPROACH_COST = 0.25  # per atom to make true before an untried action (a longer way there)
 NOVELTY_BONUS = 1.0  # a known action believed to reach a state never seen (over 2/(1+n))
-# An untried grounding less likely than this to work (about 1 in 20000) waits, like a blocked
-# one, while what is known still reaches something new: its failure teaches next to nothing.
-# (Overcooked's left and right, which never apply, were tried at odds of 1 in 10^7 in every
-# new state: four steps of five.)
-UNLIKELY = -10.0
-FLOOR_AFTER = 10  # failures of the action before the floor applies
 
 
 SILENT_SUCCESS = 0.2  # the chance a doubtful failure was a success that showed nothing
