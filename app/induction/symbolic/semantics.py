@@ -92,7 +92,8 @@ class ActionHypothesis:
     effect: tuple[Effect, ...] = ()
     kept: tuple[Literal, ...] = ()  # precondition literals still consistent
     ruled_out: tuple[Literal, ...] = ()  # seen false before a success
-    confirmed: tuple[Literal, ...] = ()  # the only kept literal (and mirror) false at a failure
+    # The only kept literal (and mirror) false at a failure that was surely one.
+    confirmed: tuple[Literal, ...] = ()
     unexplained_failures: int = 0
     notes: tuple[str, ...] = ()
 
@@ -220,7 +221,10 @@ def learn_action(
     for failure in failures:
         false_kept = false_before(action, kept, failure)
         # A literal and its mirror image are false together: one fact, so confirmed as one.
-        if len([lit for lit in false_kept if lit not in mirrored]) == 1:
+        # Not by a failure that may have been a success with its change unseen: masked
+        # ferry's sail "failed" loaded, its move hidden, and (empty-ferry) was never tested.
+        alone = len([lit for lit in false_kept if lit not in mirrored]) == 1
+        if alone and not may_be_silent_success(failure):
             confirmed += [lit for lit in false_kept if lit not in confirmed]
         if false_kept:
             continue
