@@ -57,7 +57,9 @@ Measure ``win``: the sparse reward the MDP paid for deliveries within the first
 optimal winning score, the reward of one three-onion soup (20), which the optimal plan earns
 well within those steps; capped at 1. So ``win`` is 1 if a soup was delivered within 100
 steps of the last reset, else 0. Also reported: ``episode_steps``, the steps since that
-reset (failed ones included).
+reset (failed ones included). The environment declares :data:`WIN_HORIZON` as its
+``episode_horizon``, so a learner that served its soup later plans the soup run again from
+a reset.
 
 Options: ``seed`` (integer; the layout and its dynamics are deterministic, the seed only
 labels the run).

@@ -301,22 +301,3 @@ def test_the_sure_outcome_of_a_learned_action_is_its_unconditional_effects_groun
         (Atom("at", ("hall",)), True),
         (Atom("seen", ("hall",)), True),
     }
-
-
-def test_a_failure_that_may_have_been_an_unseen_success_alone_confirms_no_literal() -> None:
-    # Masked ferry: sail "failed" with the ferry loaded while its move was hidden, so
-    # (empty-ferry) was taken as proved needed and never tested again.
-    success = step("t1", atoms("q t1"), atoms("q t1", "s t1"))
-    hidden = atoms("s t2")
-    unseen = Transition(
-        GroundAction("a", ("t2",)), Snapshot(frozenset(), hidden), Snapshot(frozenset(), hidden)
-    )
-    _, doubtful = learned([success, unseen], Capabilities())
-    assert doubtful.kept and str(doubtful.kept[0]) == "(q ?x)" and not doubtful.confirmed
-    # Two such failures confirm it as one sure failure would (requiring sure failures left
-    # masked logistics testing its literals to the end of its budget).
-    _, twice = learned([success, unseen, unseen], Capabilities())
-    assert [str(lit) for lit in twice.confirmed] == ["(q ?x)"]
-    seen = step("t2", frozenset(), frozenset())  # (s t2) seen not made: surely a failure
-    _, certain = learned([success, seen], Capabilities())
-    assert [str(lit) for lit in certain.confirmed] == ["(q ?x)"]

@@ -20,7 +20,6 @@ Safe action model learning (SAM) style, extended to what PSALM-V's connectors al
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -93,8 +92,7 @@ class ActionHypothesis:
     effect: tuple[Effect, ...] = ()
     kept: tuple[Literal, ...] = ()  # precondition literals still consistent
     ruled_out: tuple[Literal, ...] = ()  # seen false before a success
-    # The only kept literal (and mirror) false at a failure that was surely one.
-    confirmed: tuple[Literal, ...] = ()
+    confirmed: tuple[Literal, ...] = ()  # the only kept literal (and mirror) false at a failure
     unexplained_failures: int = 0
     notes: tuple[str, ...] = ()
 
@@ -192,9 +190,6 @@ def propose_semantics(
     return SemanticsProposal(actions, hypotheses)
 
 
-DOUBTFUL_CONFIRMATIONS = 2  # failures in doubt that confirm a literal as one sure failure
-
-
 def learn_action(
     domain: Domain,
     action: Action,
@@ -220,27 +215,13 @@ def learn_action(
         for lit in kept
         if (lit.positive or _blamed(action, lit, unexplained_by_positive)) and lit not in mirrored
     ]
-    effects, notes = _learn_effects(domain, action, successes, objects, caps)
-    # What a success would surely have shown, to judge whether a failure surely was one.
-    learned = ActionHypothesis(action.name, len(successes), len(failures), effect=tuple(effects))
     confirmed: list[Literal] = []
-    doubted: Counter[Literal] = Counter()
     unexplained = 0
     for failure in failures:
         false_kept = false_before(action, kept, failure)
         # A literal and its mirror image are false together: one fact, so confirmed as one.
         if len([lit for lit in false_kept if lit not in mirrored]) == 1:
-            # A failure that may have been a success with its change unseen confirms only
-            # with another such (masked ferry's sail "failed" loaded, its move hidden, and
-            # (empty-ferry) was never tested again); requiring a sure failure instead left
-            # masked logistics testing its literals to the end of its budget.
-            certain = not in_doubt(failure, action, learned)
-            doubted.update(false_kept)
-            confirmed += [
-                lit
-                for lit in false_kept
-                if lit not in confirmed and (certain or doubted[lit] >= DOUBTFUL_CONFIRMATIONS)
-            ]
+            confirmed += [lit for lit in false_kept if lit not in confirmed]
         if false_kept:
             continue
         clause = _disjunction(action, ruled_out, successes, failure) if caps.disjunctive else None
@@ -248,6 +229,7 @@ def learn_action(
             unexplained += 1
         elif clause not in precondition:
             precondition.append(clause)
+    effects, notes = _learn_effects(domain, action, successes, objects, caps)
     return ActionHypothesis(
         name=action.name,
         successes=len(successes),
