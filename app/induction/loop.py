@@ -338,12 +338,12 @@ def _execute(state: LoopState, world: World) -> tuple[LoopState, Record]:
             surprise = _surprise(likely, problem, estimate, transition)
         estimate = _next_estimate(state.config, likely, problem, estimate, transition, after)
         current = after
-        if result.done and solution is None and _over_horizon(world.env, len(since_reset)):
-            # Reached too long after the reset for the environment's measure to count it:
-            # validation plans the goal run again from a reset.
-            late = True
-            break
         if result.done and solution is None:
+            if _over_horizon(world.env, len(since_reset)):
+                # Reached too long after the reset for the environment's measure to count
+                # it: validation plans the goal run again from a reset.
+                late = True
+                break
             done = True
             recent = transitions[len(transitions) - len(since_reset) :]
             solution, goal_nes = tuple(t.action for t in recent if t.succeeded), nes

@@ -93,6 +93,7 @@ def plan_with_belief(
     # action has been seen to work, not while the model still lacks whole actions.
     hypotheses = context.proposal.hypotheses if context.proposal else {}
     partial = bool(hypotheses) and all(h.known for h in hypotheses.values())
+    walker, failures = Simulator(likely, context.problem), _Failures(context.transitions)
     for _ in range(RESAMPLES if context.prospection else 1):
         sampled = to_domain(context.skeleton, context.belief.sample(rng))
         result = plan(
@@ -109,7 +110,7 @@ def plan_with_belief(
             k = min(context.horizon, len(steps))
             if valid_prefix(likely, context.problem, steps, k) < k:
                 continue
-        if _repeats_a_failure(likely, context, steps):
+        if _repeats_a_failure(walker, failures, steps):
             continue
         source = "partial-plan" if result.partial else "planner"
         return Trajectory(tuple(steps), source, result.message)
@@ -117,16 +118,14 @@ def plan_with_belief(
 
 
 def _repeats_a_failure(
-    likely: Domain, context: SamplingContext, steps: Sequence[GroundAction]
+    walker: Simulator, failures: _Failures, steps: Sequence[GroundAction]
 ) -> bool:
-    """Whether a step of the plan, followed by the believed domain, already failed in a
-    state that looked like the one it would start from: executed, it would fail there
-    again, and nothing would change. (Masked floortile's plan began with a colour change
+    """Whether a step of the plan, followed by the believed domain (``walker``), already
+    failed in a state that looked like the one it would start from: executed, it would
+    fail there again, and nothing would change. (Masked floortile's plan began with a colour change
     to the colour held, a no-op that may be a silent success, so it taught nothing, and
     the same plan came back 200 times.)"""
-    simulator = Simulator(likely, context.problem)
-    failures = _Failures(context.transitions)
-    return _walked(simulator, simulator.initial_state, steps, failures) is None
+    return _walked(walker, walker.initial_state, steps, failures) is None
 
 
 # --------------------------------------------------------------------------- exploration
