@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import random
 
 from app.belief import Belief
@@ -18,8 +17,7 @@ from app.induction.symbolic.sampler import (
     explore,
 )
 from app.induction.symbolic.semantics import propose_semantics
-from app.pddl.model import TRUE, Atom, Domain, GroundAction, Problem, TypedName
-from app.pddl.objects import ObjectTable
+from app.pddl.model import Atom, Domain, GroundAction, Problem, TypedName
 from app.pddl.parser import parse_domain
 
 # Untyped, parameters named ?x ?y ?z: nothing but the observations says which object is what.
@@ -304,39 +302,3 @@ def test_a_one_letter_parameter_is_likely_of_the_class_named_from_its_letter() -
     right = schema.score(GroundAction("turn_to", ("sat1", "star", "moon")), keys)
     wrong = schema.score(GroundAction("turn_to", ("star", "sat1", "moon")), keys)
     assert right is not None and wrong is not None and right[0] > wrong[0]
-
-
-# A row of cells; push's parameters are the pusher, its cell, the stone's, the next and
-# the direction. Every cell is clear or occupied, so the cells alone tie: only the
-# relations between them tell a push that may work.
-PUSHES = parse_domain(
-    """
-    (define (domain pushes)
-      (:requirements :strips :typing)
-      (:types thing cell way)
-      (:predicates (at ?t - thing ?c - cell) (clear ?c - cell) (next ?a ?b - cell ?d - way))
-      (:action push :parameters (?p - thing ?from ?to ?beyond - cell ?d - way)))
-    """
-)
-CELLS = ("c5", "c2", "c7", "c0", "c3", "c6", "c1", "c4")  # the row, not in name order
-
-
-def test_the_beam_keeps_groundings_whose_relations_a_later_parameter_completes() -> None:
-    init = {Atom("at", ("me", "c0")), Atom("at", ("box", "c3"))}
-    init |= {Atom("clear", (c,)) for c in CELLS if c not in ("c0", "c3")}
-    for a, b in itertools.pairwise(CELLS):
-        init |= {Atom("next", (a, b, "right")), Atom("next", (b, a, "left"))}
-    action = PUSHES.action("push")
-    schema = _Schema(PUSHES, action, None, [], frozenset())
-    typed = [("me", "thing"), ("box", "thing"), ("left", "way"), ("right", "way")]
-    objects = tuple(TypedName(n, (t,)) for n, t in [*typed, *((c, "cell") for c in CELLS)])
-    problem = Problem("p", "pushes", objects, frozenset(init), TRUE)
-    keys = _state_keys(frozenset(init))
-    beam = schema.beam(action, ObjectTable(PUSHES, problem), keys, width=3)
-    # Until ?d is bound, (next ?from ?to ?d) only says that some direction joins the two
-    # cells; counted only at ?d, every cell pair ties and the beam keeps the first ones.
-    # (The literals come in every order of the cells: any two of them joined counts.)
-    for g in beam:
-        cells, way = g.args[1:4], g.args[4]
-        joined = [("next", (a, b, way)) in keys for a, b in itertools.permutations(cells, 2)]
-        assert sum(joined) >= 2, g

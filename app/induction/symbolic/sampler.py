@@ -629,8 +629,9 @@ class _Schema:
         self.literals = literals
         self.compiled = _compile(action, literals)
         index = {p.name: i for i, p in enumerate(action.parameters)}
-        self.index = index
-        self._steps: list[list[_Check]] | None = None  # the beam's checks, built once
+        self.last_position = [
+            max((index[a] for a in lit.atom.args if a in index), default=-1) for lit in literals
+        ]
         # The prior of an action never seen to succeed (see ``score``): each candidate
         # literal is a precondition with a small chance, more when the predicate is named
         # like its parameter; every failure says one of the literals false then was one.
@@ -652,8 +653,7 @@ class _Schema:
             ):
                 # Untyped, and no parameter's name says its class (depots' ?x ?y ?z ?p):
                 # the class tests are one per parameter, not independent literals. Where
-                # names speak, they are the better prior, and they stay it (failures
-                # lowering a named class lost logistics and grid their goals).
+                # names speak, they are the better prior, and they stay it.
                 marginals = class_marginals(action, classes, certain, doubtful)
                 for i in tests:
                     atom = literals[i].atom
@@ -764,20 +764,13 @@ class _Schema:
     def beam(
         self, action: Action, table: ObjectTable, keys: set[_Key], width: int = BEAM_WIDTH
     ) -> list[GroundAction]:
-        """The groundings whose literals look most satisfied, built one parameter at a time:
-        random sampling rarely hits the few bindings that relate the right objects in a
-        large untyped problem. A literal counts against a partial grounding as soon as no
-        completion can make it hold (no true atom agrees with its bound arguments): counted
-        only once all its parameters are bound, sokoban's push ties on every cell until its
-        last parameter, the direction, and the few pushes that work fall out of the beam."""
+        """The groundings whose literals look most satisfied, built one parameter at a time
+        (a literal counts once all its parameters are bound): random sampling rarely hits
+        the few bindings that relate the right objects in a large untyped problem."""
         params = action.parameters
-        projections = _projections(keys)
-        if self._steps is None:
-            self._steps = self._lookahead(len(params))
-        steps = self._steps
         beams: list[tuple[float, tuple[str, ...]]] = [(0.0, ())]
+        by_arity = self._by_last_parameter(len(params))
         for position, param in enumerate(params):
-            checks = steps[position]
             grown: list[tuple[float, tuple[str, ...]]] = []
             for score, partial in beams:
                 for obj in table.of_types(param.types):
@@ -785,45 +778,21 @@ class _Schema:
                         continue
                     args = (*partial, obj)
                     gain = 0.0
-                    for full, (key, positive), now, before, w, p in checks:
-                        if full:
-                            if (key(args) in keys) == positive:
-                                gain += w
-                            elif before is None or before(args) in projections:
-                                gain -= p  # not already counted as out of reach
-                        elif (
-                            now is not None
-                            and now(args) not in projections
-                            and (before is None or before(args) in projections)
-                        ):
-                            gain -= p
+                    for (key, positive), w, p in by_arity[position]:
+                        gain += w if (key(args) in keys) == positive else -p
                     grown.append((score + gain, args))
             grown.sort(key=lambda item: -item[0])
             beams = grown[:width]
         return [GroundAction(action.name, args) for _, args in beams]
 
-    def _lookahead(self, n: int) -> list[list[_Check]]:
-        """Per parameter position, the checks binding it makes: each literal that reads it
-        (or, at 0, reads none), with whether the literal is then fully bound, its key, and
-        for a positive literal the projections of its bound arguments now and before."""
-        steps: list[list[_Check]] = [[] for _ in range(max(n, 1))]
-        for lit, c, w, p in zip(
-            self.literals, self.compiled, self.weights, self.penalties, strict=True
+    def _by_last_parameter(self, n: int) -> list[list[tuple[_Compiled, float, float]]]:
+        """Literals grouped by the last parameter position they read (-1: none, at 0)."""
+        groups: list[list[tuple[_Compiled, float, float]]] = [[] for _ in range(max(n, 1))]
+        for c, w, p, last in zip(
+            self.compiled, self.weights, self.penalties, self.last_position, strict=True
         ):
-            spec = tuple(self.index.get(a, a) for a in lit.atom.args)
-            positions = sorted({i for i in spec if isinstance(i, int)})
-            for k in positions or [0]:
-                full = k == (positions[-1] if positions else 0)
-                # Counted already when found out of reach at the literal's previous binding.
-                partial = lit.positive and not lit.equality
-                earlier = partial and bool(positions) and k != positions[0]
-                before = _projection(lit, spec, k) if earlier else None
-                if full:
-                    steps[k].append((True, c, None, before, w, p))
-                elif partial:
-                    now = _projection(lit, spec, k + 1)
-                    steps[k].append((False, c, now, before, w, p))
-        return steps
+            groups[max(last, 0)].append((c, w, p))
+        return groups
 
     def goal_bonus(self, g: GroundAction, keys: set[_Key]) -> float:
         """For an untried action whose name says it makes an unmet goal atom under ``g``
@@ -1144,46 +1113,6 @@ def _index_by_object(keys: set[_Key]) -> dict[str, list[_Key]]:
     return index
 
 
-_Check = tuple[
-    bool,
-    "_Compiled",
-    Callable[[tuple[str, ...]], "_Projected"] | None,
-    Callable[[tuple[str, ...]], "_Projected"] | None,
-    float,
-    float,
-]
-_Projected = tuple[str, tuple[int, ...], tuple[str, ...]]
-
-
-def _projection(
-    lit: Literal, spec: tuple[int | str, ...], bound: int
-) -> Callable[[tuple[str, ...]], _Projected] | None:
-    """A literal's atom reduced to the arguments bound once parameters ``0..bound-1`` are
-    (constants always are): what a true atom must agree with for some completion to make
-    the literal hold. None when nothing is bound yet."""
-    places = tuple(j for j, i in enumerate(spec) if isinstance(i, str) or i < bound)
-    if not places:
-        return None
-    predicate = lit.atom.predicate
-    picks = tuple(spec[j] for j in places)
-    return lambda args: (
-        predicate,
-        places,
-        tuple(args[i] if isinstance(i, int) else i for i in picks),
-    )
-
-
-def _projections_of(keys: set[_Key]) -> set[_Projected]:
-    """Each true atom reduced to every proper, non-empty subset of its arguments' places."""
-    out: set[_Projected] = set()
-    for predicate, args in keys:
-        n = len(args)
-        for size in range(1, n):
-            for places in itertools.combinations(range(n), size):
-                out.add((predicate, places, tuple(args[j] for j in places)))
-    return out
-
-
 def _keys_of(state: frozenset[Atom]) -> set[_Key]:
     return {(a.predicate, a.args) for a in state} | {_SAME}
 
@@ -1204,7 +1133,6 @@ class _LastOnly(Generic[_In, _Out]):
 
 _state_keys = _LastOnly(_keys_of)
 _by_object = _LastOnly(_index_by_object)
-_projections = _LastOnly(_projections_of)
 _by_name = _LastOnly(_group_by_name)
 
 
