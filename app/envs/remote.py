@@ -115,8 +115,7 @@ class RemoteEnvironment(Environment):
         self.name = f"remote:{description.get('name', '?')}"
         self.observability = Observability(description.get("observability", "full"))
         self.reset_free = bool(description.get("reset_free", False))
-        horizon = description.get("episode_horizon")
-        self.episode_horizon = int(horizon) if horizon is not None else None
+        self.episode_horizon = described_horizon(description.get("episode_horizon"))
         from app.induction.evidence import ground_action
 
         self._survey = tuple(ground_action(str(a)) for a in description.get("survey") or ())
@@ -194,6 +193,16 @@ class RemoteEnvironment(Environment):
             raise NotImplementedError("the remote environment has no ground truth")
         domain = parse_domain(self._truth["domain"])
         return GroundTruth(domain, parse_problem(self._truth["problem"], domain))
+
+
+def described_horizon(value: Any) -> int | None:
+    """``episode_horizon`` of a description: null, or a positive whole number of steps (a
+    zero or negative one would make every goal late, a fraction is no step count)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+        raise ValueError(f"episode_horizon must be null or a positive integer, got {value!r}")
+    return value
 
 
 @register("remote")

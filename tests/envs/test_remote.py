@@ -18,6 +18,7 @@ import pytest
 
 from app.envs import make_environment
 from app.envs.base import EnvSpecError
+from app.envs.remote import described_horizon
 from app.induction.runner import induce
 from app.induction.state import LoopConfig, LoopState, Status
 
@@ -135,3 +136,10 @@ def test_a_remote_nobody_serves_is_a_clear_error() -> None:
         make_environment("remote", {"url": "http://127.0.0.1:9", "retries": 0})
     with pytest.raises(EnvSpecError, match="needs option 'url'"):
         make_environment("remote", {})
+
+
+@pytest.mark.parametrize("bad", [0, -5, 2.5, "100", True])
+def test_an_episode_horizon_that_is_no_positive_step_count_is_refused(bad: object) -> None:
+    with pytest.raises(ValueError, match="episode_horizon must be null or a positive integer"):
+        described_horizon(bad)
+    assert described_horizon(None) is None and described_horizon(100) == 100
