@@ -9,11 +9,8 @@ from app.induction.evidence import Snapshot, Transition
 from app.induction.lifting import Literal
 from app.induction.modules import SamplingContext
 from app.induction.symbolic.sampler import (
-    REST_AFTER,
-    REST_DOUBLING,
     _Failures,
     _initial_named,
-    _resting,
     _Schema,
     _state_keys,
     _undo_tries,
@@ -305,44 +302,3 @@ def test_a_one_letter_parameter_is_likely_of_the_class_named_from_its_letter() -
     right = schema.score(GroundAction("turn_to", ("sat1", "star", "moon")), keys)
     wrong = schema.score(GroundAction("turn_to", ("star", "sat1", "moon")), keys)
     assert right is not None and wrong is not None and right[0] > wrong[0]
-
-
-def test_an_action_that_failed_often_and_never_worked_rests_longer_after_each_failure() -> None:
-    at_a, at_b = Snapshot(shuttle_state("a")), Snapshot(shuttle_state("b"))
-    go = Transition(GroundAction("go", ("a", "b")), at_a, at_b)
-    work = Transition(GroundAction("work", ("b",)), at_a, at_a)
-    known = frozenset({"go"})
-    nine, ten = [work] * (REST_AFTER - 1), [work] * REST_AFTER
-    assert _resting([go, *nine], known) == frozenset()  # nine failures: no rest yet
-    assert _resting([go, *ten], known) == {"work"}  # right after the tenth
-    assert _resting([*ten, go], known) == frozenset()  # one step later it may be tried
-    # Each REST_DOUBLING failures more double the rest: two steps after the fifteenth.
-    fifteen = [work] * (REST_AFTER + REST_DOUBLING)
-    assert _resting([*fifteen, go], known) == {"work"}
-    assert _resting([*fifteen, go, go], known) == frozenset()
-    # An action seen to work never rests, however often it failed.
-    assert _resting([work] * 30, frozenset({"work"})) == frozenset()
-
-
-def test_a_resting_action_is_tried_when_the_known_actions_reach_nothing_new() -> None:
-    # As above, but work failed so often that it rests: the known go reaches no state
-    # unseen, so resting would wait forever, and work is tried where it is.
-    at_a, at_b = Snapshot(shuttle_state("a")), Snapshot(shuttle_state("b"))
-    go_ab, go_ba = GroundAction("go", ("a", "b")), GroundAction("go", ("b", "a"))
-    history = [
-        Transition(go_ab, at_a, at_b),
-        Transition(go_ba, at_b, at_a),
-        Transition(go_ba, at_a, at_a),
-        Transition(go_ab, at_b, at_b),
-        Transition(GroundAction("go", ("a", "c")), at_a, at_a),
-        Transition(GroundAction("go", ("b", "c")), at_b, at_b),
-        *(Transition(GroundAction("work", ("b",)), at_b, at_b) for _ in range(2 * REST_AFTER)),
-        Transition(go_ab, at_a, at_b),
-        Transition(go_ba, at_b, at_a),
-    ]
-    assert _resting(history, frozenset({"go"})) == {"work"}
-    context = untyped_context(
-        SHUTTLE, ("a", "b", "c"), at_a.true_atoms, Atom("done", ("a",)), history
-    )
-    trajectory = explore(context, random.Random(0))
-    assert trajectory.actions[0].name == "work"

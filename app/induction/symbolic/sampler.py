@@ -254,8 +254,7 @@ def _approach_untried(
     way is then taken only if its chance per step is higher (the way's steps and the try),
     since a step here costs one and a failure here teaches little."""
     known = _known(hypotheses)
-    resting = _resting(context.transitions, known)
-    untried = [a for a in context.skeleton.actions if a.name not in known and a.name not in resting]
+    untried = [a for a in context.skeleton.actions if a.name not in known]
     if not known or not untried:
         return ()
     can_add = addable(likely, known, state)
@@ -456,34 +455,6 @@ class _Failures:
         return sum(1 for g in self._by_action if g.name == name and self.here(state, g))
 
 
-REST_AFTER = 40  # failures of an action never seen to work before it rests between tries
-REST_DOUBLING = 5  # failures more for each doubling of the rest
-
-
-def _resting(transitions: Sequence[Transition], known: frozenset[str]) -> frozenset[str]:
-    """The actions never seen to work that failed so often that they wait between tries:
-    after :data:`REST_AFTER` failures, 2 ** ((n - REST_AFTER) / REST_DOUBLING) steps since
-    the last. Each new state makes an untried grounding new, and the explorer ranks untried
-    groundings first: Overcooked's ``left`` and ``right``, which never apply there, took
-    446 of its 662 steps. A floor on the chance would stop such tries, but the chance is a
-    ranking, not a probability (driverlog's drive-truck first worked at about 1 in 10^8,
-    after 30 failures); a rest only spaces them out, so the known actions move the agent on
-    to other states in between."""
-    count: Counter[str] = Counter()
-    last: dict[str, int] = {}
-    for i, t in enumerate(transitions):
-        name = t.action.name
-        if name not in known and not t.succeeded:
-            count[name] += 1
-            last[name] = i
-    now = len(transitions) - 1
-    return frozenset(
-        name
-        for name, n in count.items()
-        if n >= REST_AFTER and now - last[name] < 2 ** ((n - REST_AFTER) / REST_DOUBLING)
-    )
-
-
 UNDO_BONUS = 3.0  # log-odds for trying an untried action as the undoing of the last one
 
 
@@ -582,18 +553,14 @@ def _best_action(
     keys = _state_keys(state)
     table = ObjectTable(context.skeleton, context.problem)
     undo = _undo_tries(context, hypotheses, chosen)
-    resting = _resting(context.transitions, _known(hypotheses))
     for action in context.skeleton.actions:
         schema = schemas[action.name]
         candidates = _candidates(schema, action, groundings, table, keys)
         if action.name in undo and undo[action.name] not in candidates:
             candidates.append(undo[action.name])
         # An action that already failed twice here is likely blocked by something this
-        # state lacks: first change the state with what is known. One that failed often,
-        # and never worked, rests a while (see ``_resting``).
-        blocked = blocking and (
-            failed_here.of_schema_here(state, action.name) >= 2 or action.name in resting
-        )
+        # state lacks: first change the state with what is known.
+        blocked = blocking and failed_here.of_schema_here(state, action.name) >= 2
         for g in candidates:
             if g in chosen or failed_here.ruled_out(state, g):
                 continue
