@@ -5,6 +5,11 @@ Run by hand (not a test), e.g.
     .venv/bin/python bench/induction.py --mode full
     .venv/bin/python bench/induction.py --mode masked --mask 0.2
     .venv/bin/python bench/induction.py --mode ablations --domains blocksworld,gripper
+    .venv/bin/python bench/induction.py --mode full --seeds 3   # loop seeds 0, 1, 2
+
+A run's course is chaotic: one explorer choice changes every later state, so one seed can
+gain or lose a domain's goal by chance. ``--seeds N`` runs every job under N loop seeds
+(and, masked, N mask seeds) and adds a table per domain over them.
 
 Each run is its own process (two at a time by default); results go to
 ``bench/results/induction-<mode>.md`` and ``.csv`` with the command that made them.
@@ -34,6 +39,7 @@ Job = tuple[str, str, dict[str, Any], dict[str, Any]]
 FIELDS = (
     "domain",
     "setting",
+    "seed",
     "status",
     "goal",
     "f1",
@@ -49,6 +55,7 @@ FIELDS = (
 def run_one(job: Job) -> dict[str, Any]:
     """One induction in a fresh process; errors are results, not crashes."""
     domain, setting, env_options, config_changes = job
+    seed = config_changes["seed"]
     warnings.simplefilter("ignore")
     from app.envs.pddl_env import PddlEnvironment
     from app.induction.runner import induce
@@ -65,6 +72,7 @@ def run_one(job: Job) -> dict[str, Any]:
         return {
             "domain": domain,
             "setting": setting,
+            "seed": seed,
             "status": f"error: {exc}"[:80],
             "goal": False,
             "f1": 0.0,
@@ -78,6 +86,7 @@ def run_one(job: Job) -> dict[str, Any]:
     return {
         "domain": domain,
         "setting": setting,
+        "seed": seed,
         "status": summary["status"],
         "goal": summary["goal_reached"],
         "f1": summary["f1"] or 0.0,
@@ -90,24 +99,24 @@ def run_one(job: Job) -> dict[str, Any]:
     }
 
 
-def jobs(
-    args: argparse.Namespace, domains: list[str]
-) -> list[tuple[str, str, dict[str, Any], dict[str, Any]]]:
-    base = {
-        "max_wall_s": args.wall,
-        "max_steps": args.max_steps,
-        "max_iterations": args.max_iterations,
-        "seed": args.seed,
-    }
-    if args.mode == "full":
-        return [(d, "full", {}, base) for d in domains]
-    if args.mode == "masked":
-        options = {"observability": "masked", "mask_fraction": args.mask, "seed": args.seed}
-        return [(d, f"masked {args.mask:.0%}", options, base) for d in domains]
-    out = []
-    for d in domains:
-        out.append((d, "all on", {}, base))
-        out += [(d, f"no {a.replace('_', ' ')}", {}, {**base, a: False}) for a in ABLATIONS]
+def jobs(args: argparse.Namespace, domains: list[str]) -> list[Job]:
+    out: list[Job] = []
+    for seed in range(args.seed, args.seed + args.seeds):
+        base = {
+            "max_wall_s": args.wall,
+            "max_steps": args.max_steps,
+            "max_iterations": args.max_iterations,
+            "seed": seed,
+        }
+        if args.mode == "full":
+            out += [(d, "full", {}, base) for d in domains]
+        elif args.mode == "masked":
+            options = {"observability": "masked", "mask_fraction": args.mask, "seed": seed}
+            out += [(d, f"masked {args.mask:.0%}", options, base) for d in domains]
+        else:
+            for d in domains:
+                out.append((d, "all on", {}, base))
+                out += [(d, f"no {a.replace('_', ' ')}", {}, {**base, a: False}) for a in ABLATIONS]
     return out
 
 
@@ -123,8 +132,9 @@ def table(rows: list[dict[str, Any]]) -> list[str]:
 
 
 def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """Per setting, over all its runs (every domain, every seed)."""
     lines = [
-        "| setting | domains | mean F1 | goal reached | mean NES | mean NR |",
+        "| setting | runs | mean F1 | goal reached | mean NES | mean NR |",
         "|---|---|---|---|---|---|",
     ]
     for setting in dict.fromkeys(r["setting"] for r in rows):
@@ -139,6 +149,23 @@ def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
+def per_domain_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """Per domain and setting, over the seeds: goals reached, F1 and NES as mean (min-max)."""
+    lines = [
+        "| domain | setting | seeds | goal reached | F1 mean (min-max) | NES mean (min-max) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for domain, setting in dict.fromkeys((r["domain"], r["setting"]) for r in rows):
+        group = [r for r in rows if (r["domain"], r["setting"]) == (domain, setting)]
+        f1s, nes = [r["f1"] for r in group], [r["nes"] for r in group]
+        lines.append(
+            f"| {domain} | {setting} | {len(group)} | {sum(r['goal'] for r in group)}"
+            f"/{len(group)} | {statistics.mean(f1s):.3f} ({min(f1s):.3f}-{max(f1s):.3f}) | "
+            f"{statistics.mean(nes):.1f} ({min(nes)}-{max(nes)}) |"
+        )
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mode", choices=("full", "masked", "ablations"), default="full")
@@ -147,10 +174,13 @@ def main() -> None:
     parser.add_argument("--wall", type=float, default=120.0, help="wall budget per run, s")
     parser.add_argument("--max-steps", type=int, default=1000)
     parser.add_argument("--max-iterations", type=int, default=300)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="the first seed")
+    parser.add_argument("--seeds", type=int, default=1, help="how many seeds, from --seed")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=ROOT / "bench" / "results")
     args = parser.parse_args()
+    if args.seeds < 1:
+        parser.error("--seeds must be at least 1")
     domains = [d.strip() for d in args.domains.split(",") if d.strip()] or sorted(
         p.name for p in BENCHMARKS.iterdir() if (p / "p01.pddl").exists()
     )
@@ -173,17 +203,24 @@ def main() -> None:
         "",
         f"`{command}` on {datetime.now(UTC):%Y-%m-%d %H:%M} UTC, {platform.machine()}, "
         f"Python {platform.python_version()}; symbolic backends, p01 of each domain, "
-        f"seed {args.seed}, budget per run: {args.wall:.0f} s wall, {args.max_steps} steps, "
+        f"{seeds_text(args)}, budget per run: {args.wall:.0f} s wall, {args.max_steps} steps, "
         f"{args.max_iterations} iterations; {time.monotonic() - started:.0f} s in all with "
         f"{args.workers} workers.",
         "",
         *summary_lines(rows),
         "",
+        *([*per_domain_lines(rows), ""] if args.seeds > 1 else []),
         *table(rows),
         "",
     ]
     Path(f"{stem}.md").write_text("\n".join(text))
     print("\n".join(summary_lines(rows)))
+
+
+def seeds_text(args: argparse.Namespace) -> str:
+    if args.seeds == 1:
+        return f"seed {args.seed}"
+    return f"seeds {args.seed}-{args.seed + args.seeds - 1}"
 
 
 if __name__ == "__main__":
