@@ -1,4 +1,4 @@
-"""Shared fixtures: where the benchmark domains live."""
+"""Shared fixtures: where the benchmark domains live; a fresh planner cache per test."""
 
 from __future__ import annotations
 
@@ -27,3 +27,12 @@ def benchmarks() -> Path:
     if not BENCHMARKS.is_dir():
         pytest.fail(f"benchmarks not found at {BENCHMARKS}; set PSALMV_BENCHMARKS")
     return BENCHMARKS
+
+
+@pytest.fixture(autouse=True)
+def fresh_planner_cache() -> None:
+    """Each test plans afresh: the planner cache lives as long as the process, and a test
+    that reads a planner run's time or exit code must not get an earlier test's answer."""
+    from app.planner.cache import PLANNER_CACHE
+
+    PLANNER_CACHE.clear()

@@ -28,6 +28,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from app.planner.cache import PLANNER_CACHE, PlannerCache, input_key
 from app.planner.fd_output import explain, find_plan_file, parse_sas_plan, status_for
 from app.planner.result import PlannerResult, PlannerStatus, PlannerUnavailableError
 
@@ -105,16 +106,36 @@ def run_fast_downward(
     timeout_s: float = 30.0,
     search: str = DEFAULT_SEARCH,
     memory_limit_mb: int | None = None,
+    cache: PlannerCache | None = PLANNER_CACHE,
 ) -> PlannerResult:
     """Plan for PDDL text with Fast Downward; every planner outcome is a :class:`PlannerResult`.
 
     ``search`` is an alias (``lama-first``, ``seq-sat-lama-2011``, a portfolio name) or a
     search string (``lazy_greedy([ff()])``, ``astar(lmcut())``). An unknown alias is a
     ``bad_input`` result. Only a missing installation raises (:class:`PlannerUnavailableError`).
+    A definite outcome (a plan, or unsolvable) for the same input is answered from
+    ``cache`` (see :mod:`app.planner.cache`; None: always run the planner).
     """
-    started = time.monotonic()
     if timeout_s <= 0:
         return PlannerResult(PlannerStatus.TIMEOUT, message="no time left for a planner call")
+    key = input_key(domain_text, problem_text, search, fd_time_limit(timeout_s), memory_limit_mb)
+    remembered = cache.get(key) if cache is not None else None
+    if remembered is not None:
+        return remembered
+    result = _run(domain_text, problem_text, timeout_s, search, memory_limit_mb)
+    if cache is not None:
+        cache.put(key, result)
+    return result
+
+
+def _run(
+    domain_text: str,
+    problem_text: str,
+    timeout_s: float,
+    search: str,
+    memory_limit_mb: int | None,
+) -> PlannerResult:
+    started = time.monotonic()
     try:
         driver_options, component_options = search_arguments(search)
     except ValueError as exc:

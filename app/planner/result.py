@@ -38,7 +38,8 @@ class PlannerResult:
     listed in ``reached_goals`` by index). ``message`` is the planner's own explanation for
     bad input and unsupported features, a short explanation otherwise. ``exit_code`` is the
     driver's exit code, ``None`` when the process was killed by the wall-clock safety net or
-    never started.
+    never started. ``cached``: the same input was answered before, and that answer is
+    returned (``time_s`` is then 0).
     """
 
     status: PlannerStatus
@@ -50,6 +51,7 @@ class PlannerResult:
     goal_atoms_reached: int | None = None
     goal_atoms_total: int | None = None
     reached_goals: tuple[int, ...] = ()
+    cached: bool = False  # answered from the planner cache (app.planner.cache), not re-run
 
     @property
     def solved(self) -> bool:
