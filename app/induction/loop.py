@@ -499,6 +499,8 @@ def _validate(state: LoopState, world: World) -> tuple[LoopState, Record]:
         "time_s": round(result.time_s, 3),
         "limit_s": limit,
     }
+    if result.cached:
+        record["cached"] = True  # the same question was answered before (app.planner.cache)
     timeouts = state.planner_timeouts + (result.status is PlannerStatus.TIMEOUT)
     # Exploring may have used up what the goal needs (sandwiches eaten, tiles painted, a box
     # in a corner), or the steps the environment's measure allows since the reset: the goal
@@ -515,6 +517,8 @@ def _validate(state: LoopState, world: World) -> tuple[LoopState, Record]:
         again = plan(domain, state.problem, timeout_s=limit, partial=False)
         timeouts += again.status is PlannerStatus.TIMEOUT
         record["from_initial_state"] = str(again.status)
+        if again.cached:
+            record["from_initial_state_cached"] = True
         record["time_s"] = round(record["time_s"] + again.time_s, 3)
         in_time = (
             again.solved

@@ -339,7 +339,7 @@ def _store_artifacts(
             planner,
             record.get("plan"),
             float(record.get("time_s", 0.0)),
-            "",
+            "answered from the planner cache" if record.get("cached") else "",
         )
 
 

@@ -82,3 +82,15 @@ def test_the_least_recently_used_answer_leaves_first() -> None:
     cache.put("z", PlannerResult(PlannerStatus.UNSOLVABLE))
     assert cache.get("y") is None and cache.get("x") is not None and cache.get("z") is not None
     assert len(cache) == 2
+
+
+def test_a_model_level_plan_says_it_was_answered_from_the_cache(benchmarks: Path) -> None:
+    from app.pddl.parser import parse_domain, parse_problem
+    from app.planner import plan
+
+    domain_text, problem_text = _blocksworld(benchmarks)
+    domain = parse_domain(domain_text)
+    problem = parse_problem(problem_text, domain)
+    first, again = plan(domain, problem), plan(domain, problem)
+    assert first.solved and not first.cached
+    assert again.cached and again.plan == first.plan and again.goal_atoms_reached == 3
