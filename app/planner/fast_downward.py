@@ -10,6 +10,9 @@ Time is limited twice. ``--overall-time-limit`` makes Fast Downward stop itself 
 translator 0 s (it is killed at once), so it is ``max(2, ceil(timeout_s))``. A wall-clock
 timeout of ``timeout_s + 1 s`` on the subprocess is the safety net for a loaded machine or a
 hung process: it kills the whole process group (driver, translator, search).
+
+An input answered definitely before (a plan, or unsolvable) is answered again from the
+process's :mod:`app.planner.cache` without a subprocess.
 """
 
 from __future__ import annotations
