@@ -9,6 +9,7 @@ from app.induction.evidence import Snapshot, Transition
 from app.induction.lifting import Literal
 from app.induction.modules import SamplingContext
 from app.induction.symbolic.sampler import (
+    RETRIES_UNDER_MASK,
     _Failures,
     _initial_named,
     _Schema,
@@ -302,3 +303,64 @@ def test_a_one_letter_parameter_is_likely_of_the_class_named_from_its_letter() -
     right = schema.score(GroundAction("turn_to", ("sat1", "star", "moon")), keys)
     wrong = schema.score(GroundAction("turn_to", ("star", "sat1", "moon")), keys)
     assert right is not None and wrong is not None and right[0] > wrong[0]
+
+
+BUTTON = parse_domain(
+    """
+    (define (domain button)
+      (:requirements :strips)
+      (:predicates (lit ?x) (pressed ?x))
+      (:action press :parameters (?x)))
+    """
+)
+
+
+def test_under_a_partial_view_a_grounding_that_failed_here_is_tried_again_when_none_is_left() -> (
+    None
+):
+    # The only grounding failed where the state looked like this one. Under a full view that
+    # settles it; under a partial one (here (pressed b) was hidden after) it may have worked
+    # unseen, so it is tried again, a few times at most, rather than the run given up.
+    state = frozenset({Atom("lit", ("b",))})
+    press = GroundAction("press", ("b",))
+    hidden = frozenset({Atom("pressed", ("b",))})
+    masked = Transition(press, Snapshot(state), Snapshot(state, hidden))
+    full = Transition(press, Snapshot(state), Snapshot(state))
+
+    def tried(history: list[Transition]) -> tuple[GroundAction, ...]:
+        goal = Atom("pressed", ("b",))
+        return explore(
+            untyped_context(BUTTON, ("b",), state, goal, history), random.Random(0)
+        ).actions
+
+    assert tried([full]) == ()
+    assert tried([masked]) == (press,)
+    assert tried([masked] * (RETRIES_UNDER_MASK + 1)) == ()
+
+
+def test_under_a_partial_view_a_precondition_confirmed_by_one_failure_is_doubted_when_stuck() -> (
+    None
+):
+    # press b1 worked where (lit b1) held; press b2 failed where (lit b2) did not, which
+    # confirms (lit ?x). Now nothing is lit: every grounding lacks the confirmed literal.
+    # Under a full view that is the end; under a partial one the failure may have been a
+    # success that showed nothing, so a grounding is tried again rather than the run given up.
+    press = {name: GroundAction("press", (name,)) for name in ("b1", "b2")}
+    lit, pressed = ({name: Atom(p, (name,)) for name in ("b1", "b2")} for p in ("lit", "pressed"))
+    worked = Transition(
+        press["b1"],
+        Snapshot(frozenset({lit["b1"]})),
+        Snapshot(frozenset({lit["b1"], pressed["b1"]})),
+    )
+    view = frozenset({lit["b1"], pressed["b1"]})
+    now = frozenset({pressed["b1"]})
+
+    def tried(after_failure: Snapshot) -> tuple[GroundAction, ...]:
+        history = [worked, Transition(press["b2"], Snapshot(view), after_failure)]
+        goal = pressed["b2"]
+        ctx = untyped_context(BUTTON, ("b1", "b2"), now, goal, history)
+        assert [str(lit) for lit in ctx.proposal.hypotheses["press"].confirmed] == ["(lit ?x)"]  # type: ignore[union-attr]
+        return explore(ctx, random.Random(0)).actions
+
+    assert tried(Snapshot(view)) == ()
+    assert tried(Snapshot(view - {pressed["b1"]}, frozenset({pressed["b2"], pressed["b1"]})))

@@ -131,10 +131,34 @@ def _repeats_a_failure(
 # --------------------------------------------------------------------------- exploration
 
 
+RETRIES_UNDER_MASK = 2  # times a grounding that failed in a like-looking state is tried again
+
+
 def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
+    """The exploring walk. Under a partial view a failure is not conclusive: a success whose
+    every change was hidden looks like one, and the state it failed in was seen only in
+    part. So when nothing is left to try, the groundings that failed in a state that looked
+    like this one are tried again, the least tried first, and a literal confirmed as a
+    known action's precondition by one failure is doubted again (masked tpp gave up after
+    53 steps with its drive, which had worked unseen, ruled out; masked tyreworld, with
+    "open needs the jack held" confirmed by an open that had worked unseen)."""
+    partial = any(s.hidden for t in context.transitions for s in (t.before, t.after))
+    for tolerance in range(RETRIES_UNDER_MASK + 1 if partial else 1):
+        failed_here = _Failures(context.transitions, tolerance)
+        trajectory = _explore(context, rng, failed_here, trust_confirmed=tolerance == 0)
+        if trajectory.actions:
+            break
+    return trajectory
+
+
+def _explore(
+    context: SamplingContext,
+    rng: random.Random,
+    failed_here: _Failures,
+    trust_confirmed: bool = True,
+) -> Trajectory:
     hypotheses = context.proposal.hypotheses if context.proposal else {}
     likely = to_domain(context.skeleton, context.belief.most_likely())
-    failed_here = _Failures(context.transitions)
     groundings = _groundings(_well_typed(context.skeleton, context.problem), rng)
     state = frozenset(context.problem.init)
     chosen: list[GroundAction] = []
@@ -144,7 +168,7 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     seen = {s.true_atoms for t in context.transitions for s in (t.before, t.after)}
 
     # Compiled once per call: the evidence they read does not change while the walk is built.
-    schemas = _schemas(context, hypotheses)
+    schemas = _schemas(context, hypotheses, trust_confirmed)
 
     blocking = True  # an untried action that failed twice here waits for a new state
 
@@ -431,7 +455,8 @@ class _Failures:
     one that agrees with what was seen then (under a partial view the same state looks
     different each time)."""
 
-    def __init__(self, transitions: Sequence[Transition]) -> None:
+    def __init__(self, transitions: Sequence[Transition], tolerance: int = 0) -> None:
+        self.tolerance = tolerance  # failures here that still leave an action worth a try
         self._by_action: dict[GroundAction, list[Transition]] = {}
         for t in transitions:
             if not t.succeeded:
@@ -446,7 +471,7 @@ class _Failures:
         """Not worth trying again here: it failed in a state that looked like this one
         (even a failure that may have been a silent success is unlikely to go otherwise
         at once; its soft clause still leaves the groundings like it open)."""
-        return self.here(state, action) > 0
+        return self.here(state, action) > self.tolerance
 
     def of_schema_here(self, state: frozenset[Atom], name: str) -> int:
         """How many groundings of ``name`` failed in a state that looked like ``state``."""
@@ -494,7 +519,9 @@ def _undo_tries(
 
 
 def _schemas(
-    context: SamplingContext, hypotheses: dict[str, ActionHypothesis]
+    context: SamplingContext,
+    hypotheses: dict[str, ActionHypothesis],
+    trust_confirmed: bool = True,
 ) -> dict[str, _Schema]:
     failures = [t for t in context.transitions if not t.succeeded]
     recent = _recently_changed(context.transitions)
@@ -504,6 +531,8 @@ def _schemas(
         for part in conjuncts(context.problem.goal)
         if isinstance(part, Atom)
     )
+    if not trust_confirmed:
+        hypotheses = {name: replace(h, confirmed=()) for name, h in hypotheses.items()}
     return {
         action.name: _Schema(
             context.skeleton,
