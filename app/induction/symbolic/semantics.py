@@ -20,7 +20,6 @@ Safe action model learning (SAM) style, extended to what PSALM-V's connectors al
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -105,7 +104,11 @@ class ActionHypothesis:
         """What a success of ``ground`` would surely leave: the learned unconditional
         effects, grounded, each with its value after (an add wins over a delete of the same
         atom, as in PDDL). Empty for an action never seen to succeed."""
-        return sure_outcome(self.effect, binding(action, ground))
+        b = binding(action, ground)
+        leaves = effect_leaves(AndEffect(self.effect), conditional=False)
+        adds = {ground_atom(e.atom, b) for e in leaves if isinstance(e, Add)}
+        deletes = {ground_atom(e.atom, b) for e in leaves if isinstance(e, Delete)}
+        return frozenset({(a, True) for a in adds} | {(d, False) for d in deletes - adds})
 
 
 def in_doubt(failure: Transition, action: Action, hypothesis: ActionHypothesis | None) -> bool:
@@ -212,17 +215,13 @@ def learn_action(
         for lit in kept
         if (lit.positive or _blamed(action, lit, unexplained_by_positive)) and lit not in mirrored
     ]
-    effects, notes = _learn_effects(domain, action, successes, objects, caps)
-    blame: Counter[Literal] = Counter()
+    confirmed: list[Literal] = []
     unexplained = 0
     for failure in failures:
         false_kept = false_before(action, kept, failure)
         # A literal and its mirror image are false together: one fact, so confirmed as one.
         if len([lit for lit in false_kept if lit not in mirrored]) == 1:
-            sure = _sure_failure(
-                action, [lit for lit in kept if lit not in mirrored], effects, failure
-            )
-            blame.update({lit: CONFIRMING if sure else 1 for lit in false_kept})
+            confirmed += [lit for lit in false_kept if lit not in confirmed]
         if false_kept:
             continue
         clause = _disjunction(action, ruled_out, successes, failure) if caps.disjunctive else None
@@ -230,6 +229,7 @@ def learn_action(
             unexplained += 1
         elif clause not in precondition:
             precondition.append(clause)
+    effects, notes = _learn_effects(domain, action, successes, objects, caps)
     return ActionHypothesis(
         name=action.name,
         successes=len(successes),
@@ -238,38 +238,10 @@ def learn_action(
         effect=tuple(effects),
         kept=tuple(kept),
         ruled_out=tuple(ruled_out),
-        confirmed=tuple(lit for lit, weight in blame.items() if weight >= CONFIRMING),
+        confirmed=tuple(confirmed),
         unexplained_failures=unexplained,
         notes=tuple(notes),
     )
-
-
-CONFIRMING = 2  # one sure failure confirms a literal it alone explains; doubtful ones, two
-
-
-def _sure_failure(
-    action: Action, kept: Sequence[Literal], effects: Sequence[Effect], failure: Transition
-) -> bool:
-    """Whether a failure surely was one, and every kept literal was seen before it: only
-    then does the one literal seen false there surely block the action. Under a partial
-    view a success can look like a failure, and a hidden kept literal may have been the
-    cause (masked tyreworld confirmed "open needs the jack held", and stopped trying).
-    A doubtful failure counts half: two of them, each explained by the literal alone, are
-    unlikely to be two silent successes or two hidden causes."""
-    b = binding(action, failure.action)
-    before = failure.before
-    if False and any(literal_value(lit, b, before.true_atoms, before.hidden) is None for lit in kept):
-        return False
-    return not may_be_silent_success(failure, sure_outcome(effects, b))
-
-
-def sure_outcome(effects: Sequence[Effect], b: Mapping[str, str]) -> frozenset[tuple[Atom, bool]]:
-    """The unconditional effects under binding ``b``, each atom with its value after (an
-    add wins over a delete of the same atom, as in PDDL)."""
-    leaves = effect_leaves(AndEffect(tuple(effects)), conditional=False)
-    adds = {ground_atom(e.atom, b) for e in leaves if isinstance(e, Add)}
-    deletes = {ground_atom(e.atom, b) for e in leaves if isinstance(e, Delete)}
-    return frozenset({(a, True) for a in adds} | {(d, False) for d in deletes - adds})
 
 
 # --------------------------------------------------------------------------- preconditions
