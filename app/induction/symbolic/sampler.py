@@ -142,10 +142,10 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     known action's precondition by one failure is doubted again (masked tpp gave up after
     53 steps with its drive, which had worked unseen, ruled out; masked tyreworld, with
     "open needs the jack held" confirmed by an open that had worked unseen)."""
-    partial = any(s.hidden for t in context.transitions for s in (t.before, t.after))
-    for tolerance in range(RETRIES_UNDER_MASK + 1 if partial else 1):
+    observed = not any(s.hidden for t in context.transitions for s in (t.before, t.after))
+    for tolerance in range(1 if observed else RETRIES_UNDER_MASK + 1):
         failed_here = _Failures(context.transitions, tolerance)
-        trajectory = _explore(context, rng, failed_here, trust_confirmed=tolerance == 0)
+        trajectory = _explore(context, rng, failed_here, observed, trust_confirmed=tolerance == 0)
         if trajectory.actions:
             break
     return trajectory
@@ -155,8 +155,10 @@ def _explore(
     context: SamplingContext,
     rng: random.Random,
     failed_here: _Failures,
-    trust_confirmed: bool = True,
+    observed: bool,
+    trust_confirmed: bool,
 ) -> Trajectory:
+    """One walk. ``observed``: no observation so far hid anything."""
     hypotheses = context.proposal.hypotheses if context.proposal else {}
     likely = to_domain(context.skeleton, context.belief.most_likely())
     groundings = _groundings(_well_typed(context.skeleton, context.problem), rng)
@@ -174,7 +176,6 @@ def _explore(
 
     # Under a partial view a past case looks new whenever a fact of it was hidden, so there
     # novelty stays a state never seen (a 20% mask cost grid and gripper their goals).
-    observed = not any(s.hidden for t in context.transitions for s in (t.before, t.after))
     situations = _seen_situations(context, hypotheses) if observed else None
 
     def novel(action: GroundAction) -> bool:
