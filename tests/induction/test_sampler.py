@@ -16,6 +16,7 @@ from app.induction.symbolic.sampler import (
     _state_keys,
     _undo_tries,
     explore,
+    local_constants,
 )
 from app.induction.symbolic.semantics import propose_semantics
 from app.pddl.model import Atom, Domain, GroundAction, Problem, TypedName
@@ -147,6 +148,29 @@ def test_under_a_partial_view_a_failure_counts_where_the_state_looked_the_same()
     full = Snapshot(ROOM_INIT)
     assert _Failures([Transition(move_ab, full, full)]).ruled_out(ROOM_INIT, move_ab)
 
+
+def test_a_failure_stands_where_only_atoms_over_other_objects_changed() -> None:
+    # Without quantifiers a precondition of (move a b) reads atoms over a and b only, so a
+    # ball appearing elsewhere cannot make it work; under :adl it might.
+    move_ab = GroundAction("move", ("a", "b"))
+    before = Snapshot(ROOM_INIT)
+    elsewhere = ROOM_INIT | {Atom("ball", ("d",))}
+    over_b = ROOM_INIT - {Atom("room", ("b",))}
+    local = _Failures([Transition(move_ab, before, before)], local_to=local_constants(ROOMS))
+    assert local.ruled_out(elsewhere, move_ab)
+    assert not local.ruled_out(over_b, move_ab)
+    assert local.of_schema_here(elsewhere, "move") == 0  # this very state is untried
+    adl = parse_domain(
+        """
+        (define (domain rooms)
+          (:requirements :adl)
+          (:predicates (room ?x) (ball ?x) (at-robby ?x))
+          (:action move :parameters (?from ?to)))
+        """
+    )
+    assert local_constants(adl) is None
+    whole = _Failures([Transition(move_ab, before, before)], local_to=local_constants(adl))
+    assert not whole.ruled_out(elsewhere, move_ab)
 
 def test_a_failure_seen_in_a_partial_view_is_not_retried_from_the_estimated_state() -> None:
     # The estimate (the problem's init) says more than the observation showed: here the

@@ -93,7 +93,8 @@ def plan_with_belief(
     # action has been seen to work, not while the model still lacks whole actions.
     hypotheses = context.proposal.hypotheses if context.proposal else {}
     partial = bool(hypotheses) and all(h.known for h in hypotheses.values())
-    walker, failures = Simulator(likely, context.problem), _Failures(context.transitions)
+    walker = Simulator(likely, context.problem)
+    failures = _Failures(context.transitions, local_to=local_constants(context.skeleton))
     for _ in range(RESAMPLES if context.prospection else 1):
         sampled = to_domain(context.skeleton, context.belief.sample(rng))
         result = plan(
@@ -143,8 +144,9 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     53 steps with its drive, which had worked unseen, ruled out; masked tyreworld, with
     "open needs the jack held" confirmed by an open that had worked unseen)."""
     observed = not any(s.hidden for t in context.transitions for s in (t.before, t.after))
+    local_to = local_constants(context.skeleton)
     for tolerance in range(1 if observed else RETRIES_UNDER_MASK + 1):
-        failed_here = _Failures(context.transitions, tolerance)
+        failed_here = _Failures(context.transitions, tolerance, local_to)
         trajectory = _explore(context, rng, failed_here, observed, trust_confirmed=tolerance == 0)
         if trajectory.actions:
             break
@@ -454,19 +456,44 @@ def _group_by_name(all_ground: list[GroundAction]) -> dict[str, list[GroundActio
 class _Failures:
     """Where each ground action failed, to tell whether it failed in a state like this one:
     one that agrees with what was seen then (under a partial view the same state looks
-    different each time)."""
+    different each time). Where preconditions can read only the action's arguments and the
+    skeleton's constants (no quantifier, no derived predicate), only the atoms over those
+    count: a failure of Overcooked's ``(left a1 c3 c2)`` stands wherever the cells and the
+    agent are as they were, whatever the onions and the other cook are doing."""
 
-    def __init__(self, transitions: Sequence[Transition], tolerance: int = 0) -> None:
+    def __init__(
+        self,
+        transitions: Sequence[Transition],
+        tolerance: int = 0,
+        local_to: frozenset[str] | None = None,
+    ) -> None:
         self.tolerance = tolerance  # failures here that still leave an action worth a try
+        self.local_to = local_to  # the constants, where preconditions are local; else None
         self._by_action: dict[GroundAction, list[Transition]] = {}
         for t in transitions:
             if not t.succeeded:
                 self._by_action.setdefault(t.action, []).append(t)
         self._names = {g.name for g in self._by_action}
+        self._views: dict[GroundAction, list[tuple[frozenset[Atom], frozenset[Atom]]]] = {}
 
-    def here(self, state: frozenset[Atom], action: GroundAction) -> int:
-        """How often ``action`` failed in a state that looked like ``state``."""
-        return sum(t.before.looks_like(state) for t in self._by_action.get(action, ()))
+    def here(self, state: frozenset[Atom], action: GroundAction, whole: bool = False) -> int:
+        """How often ``action`` failed in a state that looked like ``state`` (``whole``:
+        like it everywhere, not only where its preconditions can read)."""
+        failed = self._by_action.get(action)
+        if not failed:
+            return 0
+        if whole or self.local_to is None:
+            return sum(t.before.looks_like(state) for t in failed)
+        allowed = self.local_to | set(action.args)
+        views = self._views.get(action)
+        if views is None:
+            views = [
+                (_over(t.before.true_atoms, allowed), _over(t.before.hidden, allowed))
+                for t in failed
+            ]
+            self._views[action] = views
+        now = _over(state, allowed)
+        return sum((now ^ true) <= hidden for true, hidden in views)
 
     def ruled_out(self, state: frozenset[Atom], action: GroundAction) -> bool:
         """Not worth trying again here: it failed in a state that looked like this one
@@ -475,10 +502,36 @@ class _Failures:
         return self.here(state, action) > self.tolerance
 
     def of_schema_here(self, state: frozenset[Atom], name: str) -> int:
-        """How many groundings of ``name`` failed in a state that looked like ``state``."""
+        """How many groundings of ``name`` failed in a state that looked like ``state``
+        everywhere: whether this very state blocks the action."""
         if name not in self._names:
             return 0
-        return sum(1 for g in self._by_action if g.name == name and self.here(state, g))
+        return sum(1 for g in self._by_action if g.name == name and self.here(state, g, True))
+
+
+def _over(atoms: frozenset[Atom], allowed: frozenset[str] | set[str]) -> frozenset[Atom]:
+    return frozenset(a for a in atoms if all(x in allowed for x in a.args))
+
+
+# Requirements under which a precondition may read objects other than the action's
+# arguments and the constants.
+NONLOCAL = frozenset(
+    {
+        ":adl",
+        ":quantified-preconditions",
+        ":universal-preconditions",
+        ":existential-preconditions",
+        ":derived-predicates",
+    }
+)
+
+
+def local_constants(skeleton: Domain) -> frozenset[str] | None:
+    """The skeleton's constants where every precondition can read only its action's
+    arguments and them; None where the requirements allow more (see ``_Failures``)."""
+    if NONLOCAL & set(skeleton.requirements):
+        return None
+    return frozenset(c.name for c in skeleton.constants)
 
 
 UNDO_BONUS = 3.0  # log-odds for trying an untried action as the undoing of the last one
