@@ -172,6 +172,7 @@ def test_a_failure_stands_where_only_atoms_over_other_objects_changed() -> None:
     whole = _Failures([Transition(move_ab, before, before)], local_to=local_constants(adl))
     assert not whole.ruled_out(elsewhere, move_ab)
 
+
 def test_a_failure_seen_in_a_partial_view_is_not_retried_from_the_estimated_state() -> None:
     # The estimate (the problem's init) says more than the observation showed: here the
     # view hid every atom, so the failure rules out no literal. It is still a failure of
