@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import random
 
-from app.belief import Belief
+from app.belief import Belief, to_domain
 from app.induction.evidence import Snapshot, Transition
-from app.induction.lifting import Literal
+from app.induction.lifting import Literal, binding, literal_value
 from app.induction.modules import SamplingContext
+from app.induction.symbolic.approach import way_to_test
 from app.induction.symbolic.sampler import (
     RETRIES_UNDER_MASK,
+    _approach_test,
     _Failures,
     _initial_named,
     _Schema,
@@ -21,6 +23,7 @@ from app.induction.symbolic.sampler import (
 from app.induction.symbolic.semantics import propose_semantics
 from app.pddl.model import Atom, Domain, GroundAction, Problem, TypedName
 from app.pddl.parser import parse_domain
+from app.pddl.simulator import Simulator
 
 # Untyped, parameters named ?x ?y ?z: nothing but the observations says which object is what.
 DOMAIN = parse_domain(
@@ -389,3 +392,96 @@ def test_under_a_partial_view_a_precondition_confirmed_by_one_failure_is_doubted
 
     assert tried(Snapshot(view)) == ()
     assert tried(Snapshot(view - {pressed["b1"]}, frozenset({pressed["b2"], pressed["b1"]})))
+
+
+# Looking at a dark room is what makes the goal; every look so far was at a lit one.
+LAMP = parse_domain(
+    """
+    (define (domain lamp)
+      (:requirements :strips :negative-preconditions :conditional-effects)
+      (:predicates (at ?p) (path ?p ?q) (lit ?p) (seen ?p) (done))
+      (:action go :parameters (?p ?q))
+      (:action dim :parameters (?p))
+      (:action look :parameters (?p)))
+    """
+)
+PATHS = frozenset(Atom("path", pair) for pair in (("a", "b"), ("b", "a"), ("b", "c"), ("c", "b")))
+
+
+def lamp_state(at: str, *facts: Atom) -> frozenset[Atom]:
+    return PATHS | {Atom("at", (at,)), *facts}
+
+
+def test_while_nothing_learned_makes_the_goal_a_way_leads_to_a_test_of_a_doubtful_literal() -> None:
+    lit_a, lit_b, lit_c = (Atom("lit", (r,)) for r in "abc")
+    seen_a, seen_b = Atom("seen", ("a",)), Atom("seen", ("b",))
+    s0 = lamp_state("a", lit_a, lit_b, lit_c)
+    s1 = s0 | {seen_a}
+    s2 = lamp_state("a", lit_b, lit_c, seen_a)
+    s3 = lamp_state("b", lit_b, lit_c, seen_a)
+    s4 = s3 | {seen_b}
+    s5 = lamp_state("a", lit_b, lit_c, seen_a, seen_b)
+    s6 = lamp_state("b", lit_b, lit_c, seen_a, seen_b)
+    steps = [
+        ("look", ("a",), s0, s1),
+        ("look", ("b",), s1, s1),  # not there: (at ?p) is needed
+        ("dim", ("a",), s1, s2),
+        ("go", ("a", "b"), s2, s3),
+        ("look", ("b",), s3, s4),
+        ("go", ("b", "a"), s4, s5),
+        ("go", ("a", "b"), s5, s6),
+    ]
+    history = [Transition(GroundAction(n, a), Snapshot(b), Snapshot(c)) for n, a, b, c in steps]
+    context = untyped_context(LAMP, ("a", "b", "c"), s6, Atom("done", ()), history)
+    assert context.proposal is not None
+    hypotheses = context.proposal.hypotheses
+    likely = to_domain(LAMP, context.belief.most_likely())
+    walker = Simulator(likely, context.problem)
+    way_and_test = _approach_test(context, hypotheses, s6, likely, walker, _Failures(history))
+    # No learned effect makes (done): the way to where a learned action can be tried with a
+    # literal it always had false (its confirmed ones true), and that try.
+    *way, test = way_and_test
+    state = s6
+    for step in way:
+        state = walker.apply(state, step)
+    hypothesis = hypotheses[test.name]
+    bindings = binding(LAMP.action(test.name), test)
+    value = {lit: literal_value(lit, bindings, state, frozenset()) for lit in hypothesis.kept}
+    assert all(value[lit] for lit in hypothesis.confirmed)
+    assert any(not value[lit] for lit in hypothesis.kept if lit not in hypothesis.confirmed)
+    # Once a learned effect makes the goal, there is no such detour.
+    dark = lamp_state("a", lit_b, lit_c, seen_a, seen_b)
+    look_a = GroundAction("look", ("a",))
+    done = Transition(look_a, Snapshot(dark), Snapshot(dark | {Atom("done", ())}))
+    after = untyped_context(LAMP, ("a", "b", "c"), s6, Atom("done", ()), [*history, done])
+    hypotheses = after.proposal.hypotheses if after.proposal else {}
+    likely = to_domain(LAMP, after.belief.most_likely())
+    walker = Simulator(likely, after.problem)
+    assert _approach_test(after, hypotheses, s6, likely, walker, _Failures(history)) == ()
+
+
+def test_the_way_to_a_test_ends_with_the_grounding_the_planner_chose() -> None:
+    likely = parse_domain(
+        """
+        (define (domain lamp)
+          (:requirements :strips)
+          (:predicates (at ?p) (path ?p ?q) (lit ?p) (seen ?p) (done))
+          (:action go :parameters (?p ?q) :precondition (and (at ?p) (path ?p ?q))
+            :effect (and (at ?q) (not (at ?p))))
+          (:action dim :parameters (?p) :precondition (and (at ?p) (lit ?p))
+            :effect (not (lit ?p)))
+          (:action look :parameters (?p) :precondition (and (at ?p) (lit ?p))
+            :effect (seen ?p)))
+        """
+    )
+    objects = tuple(TypedName(r, ("object",)) for r in "abc")
+    state = lamp_state("a", Atom("lit", ("a",)))
+    problem = Problem("p", "lamp", objects, state, Atom("done", ()))
+    at, lit = Literal(Atom("at", ("?p",))), Literal(Atom("lit", ("?p",)))
+    # Room b is dark already: the nearest test is there (dimming a would do as well).
+    way = way_to_test(likely, problem, {"go", "dim", "look"}, "look", (at,), lit)
+    assert way is not None and way[-1].name == "look"
+    assert len(way) == 2
+    # A literal no learned action can falsify has no way to its test.
+    static = Literal(Atom("path", ("?p", "?p")), positive=False)
+    assert way_to_test(likely, problem, {"go", "look"}, "look", (at,), static) is None

@@ -15,8 +15,10 @@ import functools
 from collections.abc import Callable, Collection
 from dataclasses import replace
 
+from app.induction.lifting import Literal
 from app.pddl.evaluation import conjuncts
 from app.pddl.model import (
+    Action,
     Add,
     And,
     AndEffect,
@@ -26,6 +28,7 @@ from app.pddl.model import (
     Effect,
     ForallEffect,
     GroundAction,
+    Predicate,
     Problem,
     When,
 )
@@ -133,3 +136,62 @@ def _way_to(
         return None
     steps = tuple(result.plan.steps)
     return steps if len(steps) <= APPROACH_MAX_STEPS else None
+
+
+TEST_MARK = "--test"  # the compiled test action is named <action>--test
+TESTED = "tested--"  # and makes this fresh nullary atom true
+
+
+def way_to_test(
+    likely: Domain,
+    problem: Problem,
+    known: Collection[str],
+    action: str,
+    confirmed: tuple[Literal, ...],
+    tested: Literal,
+    timeout_s: float = APPROACH_TIMEOUT_S,
+) -> tuple[GroundAction, ...] | None:
+    """A way, by the learned actions, to a state where ``action`` can be tried with its
+    ``confirmed`` literals true and the unconfirmed ``tested`` literal false, and that try
+    (the grounding the planner chose): so a test happens where the agent has to go for it,
+    not only where it happens to stand. None when the planner finds none (or a longer one
+    than worth walking)."""
+    return _way_to_test(likely, problem, frozenset(known), action, confirmed, tested, timeout_s)
+
+
+@functools.lru_cache(maxsize=256)
+def _way_to_test(
+    likely: Domain,
+    problem: Problem,
+    known: frozenset[str],
+    action: str,
+    confirmed: tuple[Literal, ...],
+    tested: Literal,
+    timeout_s: float,
+) -> tuple[GroundAction, ...] | None:
+    # The test as an action of its own, whose one effect is the goal: the plan's last step
+    # names the grounding (an existential goal would not).
+    learned = learned_only(likely, known)
+    signature = likely.action(action)
+    flag = Atom(TESTED, ())
+    test = Action(
+        f"{action}{TEST_MARK}",
+        signature.parameters,
+        And(tuple(lit.formula() for lit in (*confirmed, tested.negated()))),
+        Add(flag),
+    )
+    needs = (":negative-preconditions",) if tested.positive else ()
+    requirements = tuple(dict.fromkeys((*likely.requirements, *needs)))
+    domain = replace(
+        learned,
+        requirements=requirements,
+        predicates=(*learned.predicates, Predicate(TESTED)),
+        actions=(*learned.actions, test),
+    )
+    result = plan(domain, replace(problem, goal=flag), timeout_s=timeout_s, partial=False)
+    if result.plan is None or not result.plan.steps:
+        return None
+    *way, last = result.plan.steps
+    if len(way) > APPROACH_MAX_STEPS:
+        return None
+    return (*way, GroundAction(action, last.args))

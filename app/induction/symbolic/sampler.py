@@ -27,7 +27,15 @@ from app.belief import to_domain
 from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import Literal, candidate_literals, false_before
 from app.induction.modules import PlannerTally, SamplingContext, Trajectory
-from app.induction.symbolic.approach import addable, effect_leaves, learned_only, way_to
+from app.induction.symbolic.approach import (
+    addable,
+    added_atoms,
+    deleted_atoms,
+    effect_leaves,
+    learned_only,
+    way_to,
+    way_to_test,
+)
 from app.induction.symbolic.classes import (
     MAX_CLASS_PRIOR,
     MIN_CLASS_PRIOR,
@@ -214,7 +222,14 @@ def _explore(
                 return Trajectory(way, "explore", f"to where {way[-1]} may work")
         if best is None:
             break
-        action, predictable, _, _ = best
+        action, predictable, tier, _ = best
+        if not chosen and predictable and tier == TIER_KNOWN:
+            # Nothing untried here, and nothing learned makes the goal: what makes it may be
+            # an effect of a learned action where a literal it always had is false (a dish
+            # into the pot whose soup is ready, which no longer keeps what is put in).
+            way = _approach_test(context, hypotheses, state, likely, simulator, failed_here)
+            if way:
+                return Trajectory(way, "explore", f"to test {way[-1]} where it was never tried")
         if not chosen and predictable and not novel(action):
             # Nothing to learn next door: walk (by what is known) to the nearest state never
             # seen, where an effect may show that no state seen so far could.
@@ -310,6 +325,51 @@ def _approach_untried(
             if there is None or there - math.log(1 + len(way)) <= here:
                 continue
         return (*way, g)
+    return ()
+
+
+TEST_TRIES = 3  # planner calls at most for a way to a test
+
+
+def _approach_test(
+    context: SamplingContext,
+    hypotheses: dict[str, ActionHypothesis],
+    state: frozenset[Atom],
+    likely: Domain,
+    simulator: Simulator,
+    failed_here: _Failures,
+) -> tuple[GroundAction, ...]:
+    """While no learned effect makes some goal atom: the way to a test of a learned action
+    with an unconfirmed literal false, one that a learned effect can falsify, the others
+    confirmed true, and that test. Empty when none."""
+    known = _known(hypotheses)
+    learned = learned_only(likely, known).actions
+    adds = {atom.predicate for a in learned for atom in added_atoms(a.effect)}
+    deletes = {atom.predicate for a in learned for atom in deleted_atoms(a.effect)}
+    goal = [
+        part
+        for part in conjuncts(context.problem.goal)
+        if isinstance(part, Atom) and part not in state
+    ]
+    if not learned or all(part.predicate in adds for part in goal):
+        return ()
+    tries = 0
+    for name in sorted(known):
+        hypothesis = hypotheses[name]
+        confirmed = tuple(lit for lit in hypothesis.kept if lit in hypothesis.confirmed)
+        for literal in hypothesis.kept:
+            if literal.equality or literal in confirmed:
+                continue
+            if literal.atom.predicate not in (deletes if literal.positive else adds):
+                continue
+            tries += 1
+            way = way_to_test(likely, context.problem, known, name, confirmed, literal)
+            if way:
+                end = _walked(simulator, state, way[:-1], failed_here)
+                if end is not None and not failed_here.ruled_out(end, way[-1]):
+                    return way
+            if tries >= TEST_TRIES:
+                return ()
     return ()
 
 
