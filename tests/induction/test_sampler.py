@@ -487,19 +487,16 @@ def test_the_way_to_a_test_ends_with_the_grounding_the_planner_chose() -> None:
     assert way_to_test(likely, problem, {"go", "look"}, "look", (at,), static) is None
 
 
-def test_an_untried_action_waits_while_a_literal_false_at_all_its_failures_holds_nowhere() -> None:
-    # No room is marked as one: (room ?to) was false at each of three failed moves, and no
-    # state seen had any (room ...) true.
-    unmarked = frozenset({Atom("ball", ("c",)), Atom("at-robby", ("a",))})
-    state = Snapshot(unmarked)
-    failures = [Transition(GroundAction("move", (x, "c")), state, state) for x in ("a", "b", "d")]
-    move, keys = ROOMS.action("move"), _state_keys(unmarked)
-    try_next = GroundAction("move", ("a", "b"))
-
-    def schema(history: list[Transition], unseen: frozenset[str]) -> _Schema:
-        return _Schema(ROOMS, move, None, history, frozenset(), unseen=unseen)
-
-    assert schema(failures, frozenset({"room"})).misses_common_cause(try_next, keys)
-    assert not schema(failures[:2], frozenset({"room"})).misses_common_cause(try_next, keys)
-    # Once a room is seen marked somewhere, nothing says the move cannot work.
-    assert not schema(failures, frozenset()).misses_common_cause(try_next, keys)
+def test_an_untried_action_waits_where_a_literal_false_at_all_its_failures_is_false() -> None:
+    state = Snapshot(ROOM_INIT)
+    # Three moves to c failed: (room ?to), (at-robby ?to) and (ball ?from) were false at
+    # each of them.
+    tries = [GroundAction("move", (x, "c")) for x in ("a", "b", "d")]
+    failures = [Transition(g, state, state) for g in tries]
+    keys = _state_keys(ROOM_INIT)
+    two = schema_after(failures[:2])
+    assert not two.misses_common_cause(GroundAction("move", ("b", "c")), keys)  # too few
+    three = schema_after(failures)
+    assert three.misses_common_cause(GroundAction("move", ("b", "c")), keys)
+    # From the ball's place into the robot's room all three hold: nothing says it fails.
+    assert not three.misses_common_cause(GroundAction("move", ("c", "a")), keys)

@@ -647,10 +647,6 @@ def _schemas(
     )
     if not trust_confirmed:
         hypotheses = {name: replace(h, confirmed=()) for name, h in hypotheses.items()}
-    shown = {
-        a.predicate for t in context.transitions for s in (t.before, t.after) for a in s.true_atoms
-    }
-    unseen = frozenset(p.name for p in context.skeleton.predicates) - shown
     return {
         action.name: _Schema(
             context.skeleton,
@@ -661,7 +657,6 @@ def _schemas(
             _sibling_literals(context.skeleton, action, hypotheses),
             classes,
             goal,
-            unseen,
         )
         for action in context.skeleton.actions
     }
@@ -748,7 +743,6 @@ class _Schema:
         siblings: frozenset[Literal] = frozenset(),
         classes: ObjectClasses | None = None,
         goal: frozenset[_Key] = frozenset(),
-        unseen: frozenset[str] = frozenset(),
     ) -> None:
         self.hypothesis = hypothesis
         self.recent = recent
@@ -815,18 +809,15 @@ class _Schema:
         self.prior = prior
         self.absent = [math.log1p(-p) for p in prior]
         position = {lit: i for i, lit in enumerate(literals)}
-        # A literal over the parameters, of a predicate never seen true, false at each of
-        # several failures, explains them all, and no state seen offers it (Overcooked's
-        # right: no cell of its layout has a neighbour east, and right was tried in every
-        # new view of the hand). Not a fact of no parameter: RTFM's (won) is false at every
-        # failed move, and the moves waited for it (seed 6: NES 412, not 187).
+        # A literal false at each of several failures explains them all: where it is false
+        # too, a try is likely one more (Overcooked's right, never possible in its layout,
+        # tried in every new view of the hand).
         common = set(every[0]).intersection(*every[1:]) if len(every) >= COMMON_CAUSE else set()
-        self.common = frozenset(
-            position[lit]
-            for lit in common
-            if not self.known and lit in position and lit.positive
-            and lit.atom.predicate in unseen and any(a.startswith("?") for a in lit.atom.args)
-        )  # fmt: skip
+        self.common = (
+            frozenset()
+            if self.known
+            else frozenset(position[lit] for lit in common if lit in position)
+        )
         self.clause_index = (
             []
             if self.known
