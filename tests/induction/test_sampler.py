@@ -485,18 +485,3 @@ def test_the_way_to_a_test_ends_with_the_grounding_the_planner_chose() -> None:
     # A literal no learned action can falsify has no way to its test.
     static = Literal(Atom("path", ("?p", "?p")), positive=False)
     assert way_to_test(likely, problem, {"go", "look"}, "look", (at,), static) is None
-
-
-def test_an_untried_action_waits_where_a_literal_false_at_all_its_failures_is_false() -> None:
-    state = Snapshot(ROOM_INIT)
-    # Three moves to c failed: (room ?to), (at-robby ?to) and (ball ?from) were false at
-    # each of them.
-    tries = [GroundAction("move", (x, "c")) for x in ("a", "b", "d")]
-    failures = [Transition(g, state, state) for g in tries]
-    keys = _state_keys(ROOM_INIT)
-    two = schema_after(failures[:2])
-    assert not two.misses_common_cause(GroundAction("move", ("b", "c")), keys)  # too few
-    three = schema_after(failures)
-    assert three.misses_common_cause(GroundAction("move", ("b", "c")), keys)
-    # From the ball's place into the robot's room all three hold: nothing says it fails.
-    assert not three.misses_common_cause(GroundAction("move", ("c", "a")), keys)

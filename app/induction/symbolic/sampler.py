@@ -711,10 +711,7 @@ def _best_action(
             if scored is None:
                 continue
             score, predictable = scored
-            # (A literal false at every failure of an untried action and false here too
-            # likely explains one more: first change the state, as above.)
-            common = score[0] == TIER_UNKNOWN and schema.misses_common_cause(g, keys)
-            if (blocked and score[0] != TIER_KNOWN) or (blocking and common):
+            if blocked and score[0] != TIER_KNOWN:
                 score = (TIER_BLOCKED, score[1])
             elif score[0] == TIER_UNKNOWN and undo.get(action.name) == g:
                 score = (TIER_UNKNOWN, score[1] + UNDO_BONUS)
@@ -762,8 +759,7 @@ class _Schema:
         # repeated object cancel; the change was hidden) only makes its clause likely.
         doubtful = [f for f in own if may_be_silent_success(f)]
         certain = [f for f in own if not may_be_silent_success(f)]
-        every = _failure_clauses(action, candidates, certain)
-        hard = _minimal(every)
+        hard = _minimal(_failure_clauses(action, candidates, certain))
         soft = [
             c
             for c in _minimal(_failure_clauses(action, candidates, doubtful))
@@ -809,15 +805,6 @@ class _Schema:
         self.prior = prior
         self.absent = [math.log1p(-p) for p in prior]
         position = {lit: i for i, lit in enumerate(literals)}
-        # A literal false at each of several failures explains them all: where it is false
-        # too, a try is likely one more (Overcooked's right, never possible in its layout,
-        # tried in every new view of the hand).
-        common = set(every[0]).intersection(*every[1:]) if len(every) >= COMMON_CAUSE else set()
-        self.common = (
-            frozenset()
-            if self.known
-            else frozenset(position[lit] for lit in common if lit in position)
-        )
         self.clause_index = (
             []
             if self.known
@@ -950,11 +937,6 @@ class _Schema:
             groups[max(last, 0)].append((c, w, p))
         return groups
 
-    def misses_common_cause(self, g: GroundAction, keys: set[_Key]) -> bool:
-        """For an action never seen to succeed: whether a literal false at every one of its
-        (several) failures is false for ``g`` here too."""
-        return bool(self.common) and not self.common <= self.reader.true_in(g.args, keys)
-
     def goal_bonus(self, g: GroundAction, keys: set[_Key]) -> float:
         """For an untried action whose name says it makes an unmet goal atom under ``g``
         (coolobject's iscool for the apple the goal wants cool): a reason to try it first."""
@@ -1012,7 +994,6 @@ NAMED_PRIOR = 0.7  # a unary atom named like its parameter, as (truck ?truck)
 RECENT_BONUS = 0.5
 GOAL_BONUS = 2.0  # log-odds for an untried action named as making an unmet goal atom
 REPEATED_PENALTY = 5.0  # a grounding naming one object twice (rarely what an action needs)
-COMMON_CAUSE = 3  # failures of an untried action before a literal false at all of them counts
 APPROACH_COST = 0.25  # per atom to make true before an untried action (a longer way there)
 NOVELTY_BONUS = 1.0  # a known action believed to reach a state never seen (over 2/(1+n))
 
