@@ -422,6 +422,10 @@ def _walked(
 
 
 NOVELTY_SEARCH_LIMIT = 400  # states expanded at most in the search for an unseen one
+# Steps judged at most: a counted bound, so that a run's result does not depend on the
+# machine (childsnack's 400 states, thousands of applicable steps each, once took 470 s
+# of a 180 s budget in 13 searches, the wall only checked between the loop's steps).
+NOVELTY_CHECK_LIMIT = 40_000
 
 
 def _known(hypotheses: dict[str, ActionHypothesis]) -> frozenset[str]:
@@ -456,7 +460,7 @@ def _path_to_novelty(
     when none is near enough."""
     parents: dict[frozenset[Atom], tuple[frozenset[Atom], GroundAction] | None] = {start: None}
     frontier = [start]
-    expanded = 0
+    expanded = checked = 0
     while frontier and expanded < NOVELTY_SEARCH_LIMIT:
         following: list[frozenset[Atom]] = []
         for state in frontier:
@@ -464,6 +468,9 @@ def _path_to_novelty(
             for action in simulator.applicable(state):
                 if action.name not in known:
                     continue
+                checked += 1
+                if checked > NOVELTY_CHECK_LIMIT:
+                    return ()
                 after = simulator.apply(state, action)
                 if is_new(state, action, after):
                     path: list[GroundAction] = [action]
