@@ -14,6 +14,7 @@ from app.induction.symbolic.sampler import (
     _approach_test,
     _Failures,
     _initial_named,
+    _local_to,
     _Schema,
     _state_keys,
     _undo_tries,
@@ -174,6 +175,14 @@ def test_a_failure_stands_where_only_atoms_over_other_objects_changed() -> None:
     assert local_constants(adl) is None
     whole = _Failures([Transition(move_ab, before, before)], local_to=local_constants(adl))
     assert not whole.ruled_out(elsewhere, move_ab)
+    # Under a mask a failure may have been a success whose changes were hidden: the whole
+    # view is compared, as before.
+    seen = untyped_context(ROOMS, ("a", "b", "c"), ROOM_INIT, Atom("ball", ("a",)), [])
+    assert _local_to(seen) == frozenset()
+    partly = Snapshot(ROOM_INIT - {Atom("ball", ("c",))}, frozenset({Atom("ball", ("c",))}))
+    masked = [Transition(move_ab, partly, partly)]
+    hidden = untyped_context(ROOMS, ("a", "b", "c"), ROOM_INIT, Atom("ball", ("a",)), masked)
+    assert _local_to(hidden) is None
 
 
 def test_a_failure_seen_in_a_partial_view_is_not_retried_from_the_estimated_state() -> None:

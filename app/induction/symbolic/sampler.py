@@ -102,7 +102,7 @@ def plan_with_belief(
     hypotheses = context.proposal.hypotheses if context.proposal else {}
     partial = bool(hypotheses) and all(h.known for h in hypotheses.values())
     walker = Simulator(likely, context.problem)
-    failures = _Failures(context.transitions, local_to=local_constants(context.skeleton))
+    failures = _Failures(context.transitions, local_to=_local_to(context))
     for _ in range(RESAMPLES if context.prospection else 1):
         sampled = to_domain(context.skeleton, context.belief.sample(rng))
         result = plan(
@@ -152,7 +152,7 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     53 steps with its drive, which had worked unseen, ruled out; masked tyreworld, with
     "open needs the jack held" confirmed by an open that had worked unseen)."""
     observed = not any(s.hidden for t in context.transitions for s in (t.before, t.after))
-    local_to = local_constants(context.skeleton)
+    local_to = _local_to(context) if observed else None
     for tolerance in range(1 if observed else RETRIES_UNDER_MASK + 1):
         failed_here = _Failures(context.transitions, tolerance, local_to)
         trajectory = _explore(context, rng, failed_here, observed, trust_confirmed=tolerance == 0)
@@ -591,6 +591,16 @@ NONLOCAL = frozenset(
         ":derived-predicates",
     }
 )
+
+
+def _local_to(context: SamplingContext) -> frozenset[str] | None:
+    """The constants where failures may be compared locally: local preconditions, and
+    nothing hidden so far (under a mask, the local view of a failure that was a hidden
+    success rules out more: masked grid, floortile and miconic-simpleadl lost their
+    goals on seed 0)."""
+    if any(s.hidden for t in context.transitions for s in (t.before, t.after)):
+        return None
+    return local_constants(context.skeleton)
 
 
 def local_constants(skeleton: Domain) -> frozenset[str] | None:
