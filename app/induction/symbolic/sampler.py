@@ -223,10 +223,11 @@ def _explore(
         if best is None:
             break
         action, predictable, tier, _ = best
-        if not chosen and predictable and tier == TIER_KNOWN:
+        if not chosen and predictable and tier == TIER_KNOWN and observed:
             # Nothing untried here, and nothing learned makes the goal: what makes it may be
             # an effect of a learned action where a literal it always had is false (a dish
-            # into the pot whose soup is ready, which no longer keeps what is put in).
+            # into the pot whose soup is ready, which no longer keeps what is put in). Not
+            # under a partial view: there the household's SR fell from 55 to 35.
             way = _approach_test(context, hypotheses, state, likely, simulator, failed_here)
             if way:
                 return Trajectory(way, "explore", f"to test {way[-1]} where it was never tried")
