@@ -494,3 +494,26 @@ def test_the_way_to_a_test_ends_with_the_grounding_the_planner_chose() -> None:
     # A literal no learned action can falsify has no way to its test.
     static = Literal(Atom("path", ("?p", "?p")), positive=False)
     assert way_to_test(likely, problem, {"go", "look"}, "look", (at,), static) is None
+
+
+def test_the_compiled_test_takes_names_the_skeleton_does_not_use() -> None:
+    # A skeleton whose own predicate is named like the test's flag, true from the start:
+    # were the flag that predicate, the goal would hold already and no way be found.
+    likely = parse_domain(
+        """
+        (define (domain lamp)
+          (:requirements :strips)
+          (:predicates (at ?p) (path ?p ?q) (lit ?p) (seen ?p) (tested--))
+          (:action go :parameters (?p ?q) :precondition (and (at ?p) (path ?p ?q))
+            :effect (and (at ?q) (not (at ?p))))
+          (:action look :parameters (?p) :precondition (and (at ?p) (lit ?p))
+            :effect (seen ?p))
+          (:action look--test :parameters (?p) :precondition (at ?p) :effect (seen ?p)))
+        """
+    )
+    objects = tuple(TypedName(r, ("object",)) for r in "abc")
+    state = lamp_state("a", Atom("lit", ("a",))) | {Atom("tested--", ())}
+    problem = Problem("p", "lamp", objects, state, Atom("seen", ("b",)))
+    at, lit = Literal(Atom("at", ("?p",))), Literal(Atom("lit", ("?p",)))
+    way = way_to_test(likely, problem, {"go", "look", "look--test"}, "look", (at,), lit)
+    assert way == (GroundAction("go", ("a", "b")), GroundAction("look", ("b",)))

@@ -173,9 +173,10 @@ def _way_to_test(
     # names the grounding (an existential goal would not).
     learned = learned_only(likely, known)
     signature = likely.action(action)
-    flag = Atom(TESTED, ())
+    # Fresh names: a skeleton may already use the marked ones.
+    flag = Atom(_fresh(TESTED, {p.name for p in likely.predicates}), ())
     test = Action(
-        f"{action}{TEST_MARK}",
+        _fresh(f"{action}{TEST_MARK}", {a.name for a in likely.actions}),
         signature.parameters,
         And(tuple(lit.formula() for lit in (*confirmed, tested.negated()))),
         Add(flag),
@@ -185,7 +186,7 @@ def _way_to_test(
     domain = replace(
         learned,
         requirements=requirements,
-        predicates=(*learned.predicates, Predicate(TESTED)),
+        predicates=(*learned.predicates, Predicate(flag.predicate)),
         actions=(*learned.actions, test),
     )
     result = plan(domain, replace(problem, goal=flag), timeout_s=timeout_s, partial=False)
@@ -195,3 +196,10 @@ def _way_to_test(
     if len(way) > APPROACH_MAX_STEPS:
         return None
     return (*way, GroundAction(action, last.args))
+
+
+def _fresh(name: str, taken: Collection[str]) -> str:
+    """``name``, or it with the fewest dashes appended that no name in ``taken`` has."""
+    while name in taken:
+        name += "-"
+    return name

@@ -151,8 +151,8 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     known action's precondition by one failure is doubted again (masked tpp gave up after
     53 steps with its drive, which had worked unseen, ruled out; masked tyreworld, with
     "open needs the jack held" confirmed by an open that had worked unseen)."""
-    observed = not any(s.hidden for t in context.transitions for s in (t.before, t.after))
-    local_to = _local_to(context) if observed else None
+    observed = _nothing_hidden(context)
+    local_to = local_constants(context.skeleton) if observed else None
     for tolerance in range(1 if observed else RETRIES_UNDER_MASK + 1):
         failed_here = _Failures(context.transitions, tolerance, local_to)
         trajectory = _explore(context, rng, failed_here, observed, trust_confirmed=tolerance == 0)
@@ -599,9 +599,12 @@ def _local_to(context: SamplingContext) -> frozenset[str] | None:
     nothing hidden so far (under a mask, the local view of a failure that was a hidden
     success rules out more: masked grid, floortile and miconic-simpleadl lost their
     goals on seed 0)."""
-    if any(s.hidden for t in context.transitions for s in (t.before, t.after)):
-        return None
-    return local_constants(context.skeleton)
+    return local_constants(context.skeleton) if _nothing_hidden(context) else None
+
+
+def _nothing_hidden(context: SamplingContext) -> bool:
+    """Whether no observation so far hid anything."""
+    return not any(s.hidden for t in context.transitions for s in (t.before, t.after))
 
 
 def local_constants(skeleton: Domain) -> frozenset[str] | None:
