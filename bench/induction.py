@@ -24,6 +24,7 @@ import statistics
 import sys
 import time
 import warnings
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from datetime import UTC, datetime
@@ -178,9 +179,20 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=1, help="how many seeds, from --seed")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=ROOT / "bench" / "results")
+    parser.add_argument(
+        "--from-csv",
+        type=Path,
+        nargs="+",
+        metavar="CSV",
+        help="run nothing: write the tables of --mode from rows these runs recorded "
+        "(seeds swept at different times, say)",
+    )
     args = parser.parse_args()
     if args.seeds < 1:
         parser.error("--seeds must be at least 1")
+    if args.from_csv:
+        write_tables(args, recorded_rows(args.from_csv, parser), started=None)
+        return
     domains = [d.strip() for d in args.domains.split(",") if d.strip()] or sorted(
         p.name for p in BENCHMARKS.iterdir() if (p / "p01.pddl").exists()
     )
@@ -191,6 +203,13 @@ def main() -> None:
         for row in pool.map(run_one, todo):
             print(" ".join(f"{k}={row[k]}" for k in FIELDS), flush=True)
             rows.append(row)
+    write_tables(args, rows, started)
+
+
+def write_tables(
+    args: argparse.Namespace, rows: list[dict[str, Any]], started: float | None
+) -> None:
+    """The mode's .csv and .md; ``started`` None when the rows were read, not run."""
     args.out.mkdir(parents=True, exist_ok=True)
     stem = args.out / f"induction-{args.mode}"
     with open(f"{stem}.csv", "w", newline="") as handle:
@@ -203,13 +222,17 @@ def main() -> None:
         "",
         f"`{command}` on {datetime.now(UTC):%Y-%m-%d %H:%M} UTC, {platform.machine()}, "
         f"Python {platform.python_version()}; symbolic backends, p01 of each domain, "
-        f"{seeds_text(args)}, budget per run: {args.wall:.0f} s wall, {args.max_steps} steps, "
-        f"{args.max_iterations} iterations; {time.monotonic() - started:.0f} s in all with "
-        f"{args.workers} workers.",
+        f"{seeds_text(rows)}, budget per run: {args.wall:.0f} s wall, {args.max_steps} steps, "
+        f"{args.max_iterations} iterations; "
+        + (
+            f"{time.monotonic() - started:.0f} s in all with {args.workers} workers."
+            if started is not None
+            else "rows read from " + ", ".join(p.name for p in args.from_csv) + "."
+        ),
         "",
         *summary_lines(rows),
         "",
-        *([*per_domain_lines(rows), ""] if args.seeds > 1 else []),
+        *([*per_domain_lines(rows), ""] if len({r["seed"] for r in rows}) > 1 else []),
         *table(rows),
         "",
     ]
@@ -217,10 +240,40 @@ def main() -> None:
     print("\n".join(summary_lines(rows)))
 
 
-def seeds_text(args: argparse.Namespace) -> str:
-    if args.seeds == 1:
-        return f"seed {args.seed}"
-    return f"seeds {args.seed}-{args.seed + args.seeds - 1}"
+def recorded_rows(paths: list[Path], parser: argparse.ArgumentParser) -> list[dict[str, Any]]:
+    """Rows of earlier runs' CSV files, typed as ``run_one`` returns them, by seed."""
+    rows: list[dict[str, Any]] = []
+    for path in paths:
+        try:
+            with open(path, newline="") as handle:
+                for raw in csv.DictReader(handle):
+                    rows.append(
+                        {
+                            **raw,
+                            "seed": int(raw["seed"]),
+                            "goal": raw["goal"] == "True",
+                            **{f: float(raw[f]) for f in ("f1", "precision", "recall", "wall_s")},
+                            **{f: int(raw[f]) for f in ("nes", "nr", "iterations")},
+                        }
+                    )
+        except (OSError, KeyError, ValueError) as exc:
+            parser.error(f"{path}: not a CSV this benchmark wrote ({exc})")
+    if not rows:
+        parser.error("the CSV files hold no rows")
+    runs = Counter((r["domain"], r["setting"], r["seed"]) for r in rows)
+    twice = sorted(run for run, n in runs.items() if n > 1)
+    if twice:
+        parser.error(f"a run is in the CSV files twice: {twice[0]} (and {len(twice) - 1} more)")
+    return sorted(rows, key=lambda r: (r["seed"], r["domain"], r["setting"]))
+
+
+def seeds_text(rows: list[dict[str, Any]]) -> str:
+    seeds = sorted({r["seed"] for r in rows})
+    if len(seeds) == 1:
+        return f"seed {seeds[0]}"
+    if seeds == list(range(seeds[0], seeds[-1] + 1)):
+        return f"seeds {seeds[0]}-{seeds[-1]}"
+    return "seeds " + ", ".join(map(str, seeds))
 
 
 if __name__ == "__main__":
