@@ -6,17 +6,19 @@ import random
 
 from app.belief import Belief, to_domain
 from app.induction.evidence import Snapshot, Transition
-from app.induction.lifting import Literal, binding, literal_value
+from app.induction.lifting import Literal, binding, candidate_literals, literal_value
 from app.induction.modules import SamplingContext
 from app.induction.symbolic.approach import way_to_test
 from app.induction.symbolic.sampler import (
     RETRIES_UNDER_MASK,
     _approach_test,
+    _compile,
     _Failures,
     _initial_named,
     _local_to,
     _Schema,
     _state_keys,
+    _TrueLiterals,
     _undo_tries,
     explore,
     local_constants,
@@ -517,3 +519,37 @@ def test_the_compiled_test_takes_names_the_skeleton_does_not_use() -> None:
     at, lit = Literal(Atom("at", ("?p",))), Literal(Atom("lit", ("?p",)))
     way = way_to_test(likely, problem, {"go", "look", "look--test"}, "look", (at,), lit)
     assert way == (GroundAction("go", ("a", "b")), GroundAction("look", ("b",)))
+
+
+def test_the_true_literals_found_by_the_index_are_those_each_literal_says() -> None:
+    # Negative, equality and constant literals, repeated arguments: the index must agree
+    # with evaluating every literal on random states and groundings.
+    domain = parse_domain(
+        """
+        (define (domain kitchen)
+          (:requirements :typing :negative-preconditions :equality)
+          (:types place thing)
+          (:constants sink - place)
+          (:predicates (at ?t - thing ?p - place) (near ?p ?q - place) (wet ?t - thing)
+                       (busy))
+          (:action wash :parameters (?t - thing ?p - place ?q - place)))
+        """
+    )
+    action = domain.action("wash")
+    literals = candidate_literals(domain, action, negative=True, equality=True)
+    assert any(not lit.positive for lit in literals) and any(lit.equality for lit in literals)
+    compiled = _compile(action, literals)
+    reader = _TrueLiterals(action, literals, compiled)
+    rng = random.Random(7)
+    things, places = ("t1", "t2"), ("sink", "p1", "p2")
+    atoms = [
+        *(Atom("at", (t, p)) for t in things for p in places),
+        *(Atom("near", (p, q)) for p in places for q in places),
+        *(Atom("wet", (t,)) for t in things),
+        Atom("busy", ()),
+    ]
+    for _ in range(200):
+        keys = _state_keys(frozenset(a for a in atoms if rng.random() < 0.4))
+        args = (rng.choice(things), rng.choice(places), rng.choice(places))
+        each = {i for i, (key, positive) in enumerate(compiled) if (key(args) in keys) == positive}
+        assert reader.true_in(args, keys) == each
