@@ -522,8 +522,8 @@ def test_the_compiled_test_takes_names_the_skeleton_does_not_use() -> None:
 
 
 def test_the_true_literals_found_by_the_index_are_those_each_literal_says() -> None:
-    # Negative, equality and constant literals, repeated arguments: the index must agree
-    # with evaluating every literal on random states and groundings.
+    # Negative, equality and constant literals, repeated arguments: what the reader finds
+    # must agree with evaluating every literal, on random states and groundings.
     domain = parse_domain(
         """
         (define (domain kitchen)
@@ -538,8 +538,9 @@ def test_the_true_literals_found_by_the_index_are_those_each_literal_says() -> N
     action = domain.action("wash")
     literals = candidate_literals(domain, action, negative=True, equality=True)
     assert any(not lit.positive for lit in literals) and any(lit.equality for lit in literals)
-    compiled = _compile(action, literals)
-    reader = _TrueLiterals(action, literals, compiled)
+    # Positive literals alone take the index; with the others each is tested.
+    positive = [lit for lit in literals if lit.positive and not lit.equality]
+    readers = [(lits, _compile(action, lits)) for lits in (literals, positive)]
     rng = random.Random(7)
     things, places = ("t1", "t2"), ("sink", "p1", "p2")
     atoms = [
@@ -551,5 +552,6 @@ def test_the_true_literals_found_by_the_index_are_those_each_literal_says() -> N
     for _ in range(200):
         keys = _state_keys(frozenset(a for a in atoms if rng.random() < 0.4))
         args = (rng.choice(things), rng.choice(places), rng.choice(places))
-        each = {i for i, (key, positive) in enumerate(compiled) if (key(args) in keys) == positive}
-        assert reader.true_in(args, keys) == each
+        for lits, compiled in readers:
+            each = {i for i, (key, pos) in enumerate(compiled) if (key(args) in keys) == pos}
+            assert _TrueLiterals(action, lits, compiled).true_in(args, keys) == each

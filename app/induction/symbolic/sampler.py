@@ -831,11 +831,7 @@ class _Schema:
             if self.known
             else [([position[lit] for lit in c], i >= len(hard)) for i, c in enumerate(clauses)]
         )
-        # Each clause's members as a set and in order: a sum over the true literals in a
-        # clause runs over the shorter of the two, in index order either way (the same sum).
-        self.clause_sets = [
-            (frozenset(m), sorted(set(m)), is_soft) for m, is_soft in self.clause_index
-        ]
+        self.clause_sets = [(frozenset(m), is_soft) for m, is_soft in self.clause_index]
         self.total_absent = sum(self.absent)
         self.reader = _TrueLiterals(action, literals, self.compiled)
         posterior = list(prior)
@@ -979,14 +975,10 @@ class _Schema:
         try at the end of a way are compared by it."""
         args = g.args
         # Summed over the few true literals (sorted: the same pattern, the same sum).
-        true_set = self.reader.true_in(args, keys)
-        true = sorted(true_set)
+        true = sorted(self.reader.true_in(args, keys))
         logp = self.total_absent - sum(self.absent[i] for i in true)
-        for members, ordered, is_soft in self.clause_sets:
-            if len(ordered) < len(true):
-                alive = sum(self.absent[i] for i in ordered if i in true_set)
-            else:
-                alive = sum(self.absent[i] for i in true if i in members)
+        for members, is_soft in self.clause_sets:
+            alive = sum(self.absent[i] for i in true if i in members)
             if alive == 0.0 and not is_soft:
                 return None  # every literal false at an earlier failure is still false
             logp += math.log(_clause_chance(alive, is_soft))
@@ -1234,42 +1226,34 @@ def _equality_key(spec: tuple[int | str, ...]) -> Callable[[tuple[str, ...]], _K
 
 
 class _TrueLiterals:
-    """Which of an action's literals hold for a grounding, found from the state's atoms
-    about the grounding's objects rather than by testing every literal: an untried action
-    has hundreds of candidate literals (alfred: a second per exploration step spent
-    building their keys), of which a grounding makes a few dozen atoms true. A negative
-    literal holds unless its atom is among those; equality literals are tested each."""
+    """Which of an action's positive literals hold for a grounding, found from the state's
+    atoms about the grounding's objects rather than by testing every literal: an untried
+    action has hundreds of candidate literals (alfred: a second per exploration step spent
+    building their keys), of which a grounding makes a few dozen true."""
 
     def __init__(
         self, action: Action, literals: Sequence[Literal], compiled: list[_Compiled]
     ) -> None:
         index = {p.name: i for i, p in enumerate(action.parameters)}
-        # Per lifted atom (predicate, argument positions or constants): the literals over it,
-        # positive ones and negative ones; those over constants only, by their ground key.
-        self.at: dict[tuple[str, tuple[int | str, ...]], tuple[list[int], list[int]]] = {}
-        self.ground: dict[_Key, tuple[list[int], list[int]]] = {}
-        self.negatives: frozenset[int] = frozenset(
-            i for i, lit in enumerate(literals) if not lit.positive and not lit.equality
-        )
-        self.equality = [(i, compiled[i]) for i, lit in enumerate(literals) if lit.equality]
+        self.at: dict[tuple[str, tuple[int | str, ...]], int] = {}
+        self.ground: list[tuple[int, _Key]] = []  # literals over constants only
+        self.exact = all(lit.positive and not lit.equality for lit in literals)
+        self.compiled = compiled
         for i, lit in enumerate(literals):
-            if lit.equality:
-                continue
             spec = tuple(index.get(a, a) for a in lit.atom.args)
             if any(isinstance(x, int) for x in spec):
-                slot = self.at.setdefault((lit.atom.predicate, spec), ([], []))
+                self.at.setdefault((lit.atom.predicate, spec), i)
             else:
-                slot = self.ground.setdefault((lit.atom.predicate, lit.atom.args), ([], []))
-            slot[0 if lit.positive else 1].append(i)
+                self.ground.append((i, (lit.atom.predicate, lit.atom.args)))
 
     def true_in(self, args: tuple[str, ...], keys: set[_Key]) -> set[int]:
-        """The indices of the literals true for the grounding ``args`` in the state ``keys``."""
-        positive: set[int] = set()
-        atom_true: set[int] = set()  # negative literals whose atom holds
-        for key, (pos, neg) in self.ground.items():
-            if key in keys:
-                positive.update(pos)
-                atom_true.update(neg)
+        if not self.exact:  # negative or equality literals: test each
+            return {
+                i
+                for i, (key, positive) in enumerate(self.compiled)
+                if (key(args) in keys) == positive
+            }
+        found = {i for i, key in self.ground if key in keys}
         where: dict[str, list[int | str]] = {}
         for j, a in enumerate(args):
             where.setdefault(a, []).append(j)
@@ -1278,15 +1262,10 @@ class _TrueLiterals:
             for predicate, atom_args in by_object.get(obj, ()):
                 options = [[*where.get(x, ()), x] for x in atom_args]
                 for spec in itertools.product(*options):
-                    found = self.at.get((predicate, spec))
-                    if found is not None:
-                        positive.update(found[0])
-                        atom_true.update(found[1])
-        true = positive | (self.negatives - atom_true) if self.negatives else positive
-        for i, (equal, wanted) in self.equality:
-            if (equal(args) in keys) == wanted:
-                true.add(i)
-        return true
+                    i = self.at.get((predicate, spec))
+                    if i is not None:
+                        found.add(i)
+        return found
 
 
 def _index_by_object(keys: set[_Key]) -> dict[str, list[_Key]]:
