@@ -166,6 +166,13 @@ def test_a_failure_stands_where_only_atoms_over_other_objects_changed() -> None:
     assert local.ruled_out(elsewhere, move_ab)
     assert not local.ruled_out(over_b, move_ab)
     assert local.of_schema_here(elsewhere, "move") == 0  # this very state is untried
+    # Once move is seen to work its failures are compared whole again (read locally for
+    # learned actions too, logistics and grid lost their goals on two seeds of three).
+    learned = _Failures(
+        [Transition(move_ab, before, before)], local_to=local_constants(ROOMS), known={"move"}
+    )
+    assert not learned.ruled_out(elsewhere, move_ab)
+    assert learned.ruled_out(ROOM_INIT, move_ab)
     adl = parse_domain(
         """
         (define (domain rooms)

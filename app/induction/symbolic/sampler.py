@@ -18,7 +18,7 @@ import math
 import random
 import re
 from collections import Counter
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import replace
 from operator import itemgetter
 from typing import Generic, TypeVar
@@ -153,8 +153,9 @@ def explore(context: SamplingContext, rng: random.Random) -> Trajectory:
     "open needs the jack held" confirmed by an open that had worked unseen)."""
     observed = _nothing_hidden(context)
     local_to = local_constants(context.skeleton) if observed else None
+    known = _known(context.proposal.hypotheses if context.proposal else {})
     for tolerance in range(1 if observed else RETRIES_UNDER_MASK + 1):
-        failed_here = _Failures(context.transitions, tolerance, local_to)
+        failed_here = _Failures(context.transitions, tolerance, local_to, known)
         trajectory = _explore(context, rng, failed_here, observed, trust_confirmed=tolerance == 0)
         if trajectory.actions:
             break
@@ -526,17 +527,22 @@ class _Failures:
     one that agrees with what was seen then (under a partial view the same state looks
     different each time). Where preconditions can read only the action's arguments and the
     skeleton's constants (no quantifier, no derived predicate), only the atoms over those
-    count: a failure of Overcooked's ``(left a1 c3 c2)`` stands wherever the cells and the
-    agent are as they were, whatever the onions and the other cook are doing."""
+    count for an action never seen to work (``local_to``; ``known``: the others): a failure
+    of Overcooked's ``(left a1 c3 c2)`` stands wherever the cells and the agent are as they
+    were, whatever the onions and the other cook are doing. A learned action's failures
+    are still compared whole: read locally for every action, logistics and grid lost their
+    goals on two seeds of three (the walks among known actions took other turns)."""
 
     def __init__(
         self,
         transitions: Sequence[Transition],
         tolerance: int = 0,
         local_to: frozenset[str] | None = None,
+        known: Collection[str] = frozenset(),
     ) -> None:
         self.tolerance = tolerance  # failures here that still leave an action worth a try
         self.local_to = local_to  # the constants, where preconditions are local; else None
+        self.known = frozenset(known)  # actions seen to work: their failures compared whole
         self._by_action: dict[GroundAction, list[Transition]] = {}
         for t in transitions:
             if not t.succeeded:
@@ -550,7 +556,7 @@ class _Failures:
         failed = self._by_action.get(action)
         if not failed:
             return 0
-        if whole or self.local_to is None:
+        if whole or self.local_to is None or action.name in self.known:
             return sum(t.before.looks_like(state) for t in failed)
         allowed = self.local_to | set(action.args)
         views = self._views.get(action)
