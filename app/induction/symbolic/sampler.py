@@ -102,6 +102,8 @@ def plan_with_belief(
     hypotheses = context.proposal.hypotheses if context.proposal else {}
     partial = bool(hypotheses) and all(h.known for h in hypotheses.values())
     walker = Simulator(likely, context.problem)
+    # Here every action's failures are compared locally (as the runs measured with the
+    # explorer's split were): a believed plan is judged, not which action to try.
     failures = _Failures(context.transitions, local_to=_local_to(context))
     for _ in range(RESAMPLES if context.prospection else 1):
         sampled = to_domain(context.skeleton, context.belief.sample(rng))
