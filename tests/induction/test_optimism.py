@@ -307,3 +307,63 @@ def test_the_most_general_copy_needs_a_partner_where_two_dropped_literals_explai
         GroundAction("open", ("cabinet",)),
         GroundAction("put", ("pear", "cabinet")),
     )
+
+
+# Taking things out of receptacles, learned only where the receptacle was open.
+TAKE = parse_domain(
+    """
+    (define (domain pantry)
+      (:requirements :strips :typing :negative-preconditions :disjunctive-preconditions)
+      (:types obj rec)
+      (:predicates (holding ?o - obj) (in ?o - obj ?r - rec) (openable ?r - rec)
+                   (opened ?r - rec) (handempty))
+      (:action take :parameters (?o - obj ?r - rec))
+      (:action open :parameters (?r - rec))
+      (:action close :parameters (?r - rec)))
+    """
+)
+
+
+def test_a_proved_state_literal_may_be_one_half_of_an_or_with_the_negated_kind() -> None:
+    # Take worked from the open cabinet and failed from the closed one: (opened ?r) was the
+    # only kept literal false then, and (openable ?r) held in both. The truth may be
+    # (or (not (openable ?r)) (opened ?r)): the pear on the table, which cannot be opened,
+    # is taken at once, not after "opening" the table (the household's apple on the
+    # countertop, never picked up in 600 steps).
+    closed = frozenset(
+        {
+            Atom("in", ("apple", "cabinet")),
+            Atom("in", ("pear", "table")),
+            Atom("openable", ("cabinet",)),
+            Atom("handempty", ()),
+        }
+    )
+    opened = closed | {Atom("opened", ("cabinet",))}
+    taken = (opened - {Atom("in", ("apple", "cabinet")), Atom("handempty", ())}) | {
+        Atom("holding", ("apple",))
+    }
+    history = [
+        Transition(GroundAction("take", ("apple", "cabinet")), Snapshot(closed), Snapshot(closed)),
+        Transition(GroundAction("open", ("cabinet",)), Snapshot(closed), Snapshot(opened)),
+        Transition(GroundAction("take", ("apple", "cabinet")), Snapshot(opened), Snapshot(taken)),
+    ]
+    objects = (
+        TypedName("apple", ("obj",)),
+        TypedName("pear", ("obj",)),
+        TypedName("cabinet", ("rec",)),
+        TypedName("table", ("rec",)),
+    )
+    problem = Problem("p", "pantry", objects, closed, Atom("holding", ("pear",)))
+    names = {"obj": ("apple", "pear"), "rec": ("cabinet", "table")}
+    ctx = learner_context(TAKE, history, names, problem)
+    trajectory = plan_optimistically(ctx)
+    assert trajectory is not None
+    assert trajectory.actions == (GroundAction("take", ("pear", "table")),)
+    # From the closed cabinet it still opens first: the failure there is not forgotten.
+    apple = replace(problem, goal=Atom("holding", ("apple",)))
+    trajectory = plan_optimistically(learner_context(TAKE, history, names, apple))
+    assert trajectory is not None
+    assert trajectory.actions == (
+        GroundAction("open", ("cabinet",)),
+        GroundAction("take", ("apple", "cabinet")),
+    )

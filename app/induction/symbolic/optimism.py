@@ -100,13 +100,14 @@ def optimistic_domain(
     actions: dict[str, Action] = {}
     relaxed = False
     disjunctive = Capabilities.of(skeleton).disjunctive
+    fluents = _fluents(transitions)
     for action in skeleton.actions:
         h = hypotheses.get(action.name)
         if h is None or not h.known:
             continue
         believed = likely.action(action.name)
         clauses = _clauses(action, h.kept, transitions)
-        general, changed = _most_general(believed, h, clauses, disjunctive)
+        general, changed = _most_general(believed, h, clauses, disjunctive, fluents)
         actions[action.name] = general
         relaxed = relaxed or changed
     if not relaxed:
@@ -141,13 +142,17 @@ def _clauses(
 
 
 def _most_general(
-    believed: Action, h: ActionHypothesis, clauses: list[list[Literal]], disjunctive: bool
+    believed: Action,
+    h: ActionHypothesis,
+    clauses: list[list[Literal]],
+    disjunctive: bool,
+    fluents: frozenset[str] = frozenset(),
 ) -> tuple[Action, bool]:
     """The believed action without its unconfirmed kept literals, with an ``or`` per failure
     that several kept literals explain (as many as the variant cap allows); and whether
     anything was dropped."""
     kept = {str(lit.formula()): lit for lit in h.kept}
-    required = _required(h, clauses, disjunctive)
+    required = _required(h, clauses, disjunctive, fluents)
     parts = _parts(believed.precondition)
     keep: list[Formula] = []
     dropped = False
@@ -213,7 +218,7 @@ def optimistic_task(
         candidates = candidate_literals(
             skeleton, action, negative=caps.negative, equality=caps.equality
         )
-        droppable = _droppable(believed, h, clauses, caps.disjunctive)
+        droppable = _droppable(believed, h, clauses, caps.disjunctive, fluents)
         for k, lit in enumerate(droppable):
             copy = _without(believed, [lit], h, every, candidates, fluents, caps.disjunctive)
             name = f"{action.name}{COPY_MARK}{k}"
@@ -256,23 +261,52 @@ def _fluents(transitions: Sequence[Transition]) -> frozenset[str]:
     return frozenset(a.predicate for t in transitions for a in t.shown_changes)
 
 
-def _required(h: ActionHypothesis, clauses: list[list[Literal]], disjunctive: bool) -> set[Literal]:
+def _required(
+    h: ActionHypothesis,
+    clauses: list[list[Literal]],
+    disjunctive: bool,
+    fluents: frozenset[str] = frozenset(),
+) -> set[Literal]:
     """The kept literals a failure proved needed (the only one false then)."""
     required = set(h.confirmed) | {c[0] for c in clauses if len(c) == 1}
     if disjunctive:
-        # Where preconditions may be disjunctions, a negative literal "proved" by a failure
-        # is often one half of an `or` whose other half the most specific hypothesis never
-        # kept: (or (not (openable ?r)) (opened ?r)). The plan may test the other half.
-        required = {lit for lit in required if lit.positive}
+        # Where preconditions may be disjunctions, a literal "proved" by a failure is often
+        # one half of an `or` whose other half the most specific hypothesis never kept:
+        # (or (not (openable ?r)) (opened ?r)). A negative one (put worked only on tables,
+        # failed in the closed cabinet); a positive one too when a kind it always had may
+        # be the other half, negated (pick-up worked only from open fridges and cabinets,
+        # failed from the closed fridge). The plan may test the other half.
+        required = {lit for lit in required if lit.positive and not _kinds_of(lit, h.kept, fluents)}
     return required
 
 
+def _kinds_of(literal: Literal, kept: Sequence[Literal], fluents: frozenset[str]) -> list[Literal]:
+    """The kept kinds of ``literal``'s arguments (unary positive literals of predicates never
+    seen to change, as ``(openable ?r)`` for ``(opened ?r)``) when ``literal`` is a
+    positive literal of a predicate seen to change: each negated may be its partner in an
+    ``or``."""
+    if not literal.positive or literal.atom.predicate not in fluents:
+        return []
+    return [
+        k
+        for k in kept
+        if k.positive
+        and len(k.atom.args) == 1
+        and k.atom.args[0] in literal.atom.args
+        and k.atom.predicate not in fluents
+    ]
+
+
 def _droppable(
-    believed: Action, h: ActionHypothesis, clauses: list[list[Literal]], disjunctive: bool
+    believed: Action,
+    h: ActionHypothesis,
+    clauses: list[list[Literal]],
+    disjunctive: bool,
+    fluents: frozenset[str] = frozenset(),
 ) -> list[Literal]:
     """The believed precondition's kept literals that no failure proved needed."""
     parts = {str(p) for p in _parts(believed.precondition)}
-    required = _required(h, clauses, disjunctive)
+    required = _required(h, clauses, disjunctive, fluents)
     return [lit for lit in h.kept if str(lit.formula()) in parts and lit not in required]
 
 
@@ -287,15 +321,17 @@ def _without(
 ) -> Action | None:
     """``believed`` without the literals ``dropped``. A failure that no literal the copy
     still needs explains (every kept literal false then is dropped, or was never needed)
-    needs, in their place, one of those kept literals not dropped or one of the positive
+    needs, in their place, one of those kept literals not dropped, one of the positive
     fluent literals false then (a partner in an ``or``: something to make true), whose
-    negations the copy drops too. None when a certain failure leaves no such option: the
-    copy would fail as it did. Without disjunctions there is no partner to need: a certain
-    failure would have proved a dropped literal needed, and a doubtful one may have been a
-    success."""
+    negations the copy drops too, or, for a dropped fluent literal, the negation of a kind
+    it always had (see :func:`_kinds_of`), which the copy drops too. None when a certain
+    failure leaves no such option: the copy would fail as it did. Without disjunctions
+    there is no partner to need: a certain failure would have proved a dropped literal
+    needed, and a doubtful one may have been a success."""
     gone = {str(lit.formula()) for lit in dropped}
     still = {str(p) for p in _parts(believed.precondition)} - gone
     options: list[frozenset[Literal]] = []
+    kinds: set[Literal] = set()
     for t in failures:
         if not disjunctive:
             continue
@@ -307,13 +343,16 @@ def _without(
             for lit in false_before(believed, candidates, t)
             if lit.positive and not lit.equality and lit.atom.predicate in fluents
         ]
+        kinds_here = {k for lit in false_kept for k in _kinds_of(lit, h.kept, fluents)}
+        kinds |= kinds_here
         choice = frozenset(lit for lit in false_kept if str(lit.formula()) not in gone)
-        choice |= frozenset(partners)
+        choice |= frozenset(partners) | {k.negated() for k in kinds_here}
         if choice:
             options.append(choice)
         elif not in_doubt(t, believed, h):
             return None
     gone |= {str(p.negated().formula()) for c in options for p in c if p.positive}
+    gone |= {str(k.formula()) for k in kinds}
     keep: list[Formula] = [p for p in _parts(believed.precondition) if str(p) not in gone]
     variants = 1
     for clause in sorted(set(options), key=lambda c: (len(c), sorted(map(str, c)))):
