@@ -324,17 +324,15 @@ TAKE = parse_domain(
 )
 
 
-def test_a_proved_state_literal_may_be_one_half_of_an_or_with_the_negated_kind() -> None:
-    # Take worked from the open cabinet and failed from the closed one: (opened ?r) was the
-    # only kept literal false then, and (openable ?r) held in both. The truth may be
-    # (or (not (openable ?r)) (opened ?r)): the pear on the table, which cannot be opened,
-    # is taken at once, not after "opening" the table (the household's apple on the
-    # countertop, never picked up in 600 steps).
+def pantry_history() -> tuple[frozenset[Atom], list[Transition]]:
+    """Take failed from the closed cabinet and worked once it was open; the drawer was
+    opened too. The initial state, and what was seen."""
     closed = frozenset(
         {
             Atom("in", ("apple", "cabinet")),
             Atom("in", ("pear", "table")),
             Atom("openable", ("cabinet",)),
+            Atom("openable", ("drawer",)),
             Atom("handempty", ()),
         }
     )
@@ -342,28 +340,59 @@ def test_a_proved_state_literal_may_be_one_half_of_an_or_with_the_negated_kind()
     taken = (opened - {Atom("in", ("apple", "cabinet")), Atom("handempty", ())}) | {
         Atom("holding", ("apple",))
     }
-    history = [
+    both = taken | {Atom("opened", ("drawer",))}
+    return closed, [
         Transition(GroundAction("take", ("apple", "cabinet")), Snapshot(closed), Snapshot(closed)),
         Transition(GroundAction("open", ("cabinet",)), Snapshot(closed), Snapshot(opened)),
         Transition(GroundAction("take", ("apple", "cabinet")), Snapshot(opened), Snapshot(taken)),
+        Transition(GroundAction("open", ("drawer",)), Snapshot(taken), Snapshot(both)),
     ]
-    objects = (
-        TypedName("apple", ("obj",)),
-        TypedName("pear", ("obj",)),
-        TypedName("cabinet", ("rec",)),
-        TypedName("table", ("rec",)),
-    )
-    problem = Problem("p", "pantry", objects, closed, Atom("holding", ("pear",)))
-    names = {"obj": ("apple", "pear"), "rec": ("cabinet", "table")}
-    ctx = learner_context(TAKE, history, names, problem)
-    trajectory = plan_optimistically(ctx)
+
+
+PANTRY_OBJECTS = (
+    TypedName("apple", ("obj",)),
+    TypedName("pear", ("obj",)),
+    TypedName("cabinet", ("rec",)),
+    TypedName("drawer", ("rec",)),
+    TypedName("table", ("rec",)),
+)
+PANTRY_NAMES = {"obj": ("apple", "pear"), "rec": ("cabinet", "drawer", "table")}
+
+
+def test_a_proved_state_literal_may_be_one_half_of_an_or_with_the_negated_kind() -> None:
+    # (opened ?r) was the only kept literal false when take failed, and (openable ?r) held
+    # then and at the success; "opened" was only ever seen of openable things. The truth
+    # may be (or (not (openable ?r)) (opened ?r)): the pear on the table, which cannot be
+    # opened, is taken at once, not after "opening" the table (the household's apple on
+    # the countertop, never picked up in 600 steps).
+    closed, history = pantry_history()
+    problem = Problem("p", "pantry", PANTRY_OBJECTS, closed, Atom("holding", ("pear",)))
+    trajectory = plan_optimistically(learner_context(TAKE, history, PANTRY_NAMES, problem))
     assert trajectory is not None
     assert trajectory.actions == (GroundAction("take", ("pear", "table")),)
     # From the closed cabinet it still opens first: the failure there is not forgotten.
     apple = replace(problem, goal=Atom("holding", ("apple",)))
-    trajectory = plan_optimistically(learner_context(TAKE, history, names, apple))
+    trajectory = plan_optimistically(learner_context(TAKE, history, PANTRY_NAMES, apple))
     assert trajectory is not None
     assert trajectory.actions == (
         GroundAction("open", ("cabinet",)),
         GroundAction("take", ("apple", "cabinet")),
     )
+
+
+def test_a_state_seen_of_one_object_only_has_no_kind_to_pair_with() -> None:
+    # Without the drawer, "opened" was seen of the cabinet alone: whatever else the cabinet
+    # is says little about what opened things are, and (opened ?r) stays needed.
+    closed, history = pantry_history()
+    history = history[:3]
+    problem = Problem("p", "pantry", PANTRY_OBJECTS, closed, Atom("holding", ("pear",)))
+    ctx = learner_context(TAKE, history, PANTRY_NAMES, problem)
+    assert ctx.proposal is not None
+    likely = to_domain(TAKE, ctx.belief.most_likely())
+    general = optimistic_domain(TAKE, likely, ctx.proposal.hypotheses, history)
+    assert general is not None
+    assert "opened" in str(general.action("take").precondition)
+    history = pantry_history()[1]
+    general = optimistic_domain(TAKE, likely, ctx.proposal.hypotheses, history)
+    assert general is not None
+    assert "opened" not in str(general.action("take").precondition)

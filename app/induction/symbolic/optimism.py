@@ -73,7 +73,12 @@ RELAX_COST = 10  # a step that relies on one unconfirmed literal not being neede
 # At most OPTIMISTIC_TIMEOUT_S of the budget.
 OPTIMISTIC_SEARCH = "let(h, ff(), eager_wastar([h], w=2, preferred=[h]))"
 OPTIMISTIC_TIMEOUT_S = 10.0
+GATE_OBJECTS = 2  # objects a state must be seen of before a kind common to them gates it
 COPY_MARK = "--relax"  # copies are named <action>--relax<k>, unless the skeleton has the name
+
+
+# A unary state predicate -> the kinds every object it was seen of had (see _gates).
+Gates = Mapping[str, frozenset[str]]
 
 
 @dataclass(frozen=True)
@@ -100,14 +105,14 @@ def optimistic_domain(
     actions: dict[str, Action] = {}
     relaxed = False
     disjunctive = Capabilities.of(skeleton).disjunctive
-    fluents = _fluents(transitions)
+    gates = _gates(transitions) if disjunctive else {}
     for action in skeleton.actions:
         h = hypotheses.get(action.name)
         if h is None or not h.known:
             continue
         believed = likely.action(action.name)
         clauses = _clauses(action, h.kept, transitions)
-        general, changed = _most_general(believed, h, clauses, disjunctive, fluents)
+        general, changed = _most_general(believed, h, clauses, disjunctive, gates)
         actions[action.name] = general
         relaxed = relaxed or changed
     if not relaxed:
@@ -146,13 +151,13 @@ def _most_general(
     h: ActionHypothesis,
     clauses: list[list[Literal]],
     disjunctive: bool,
-    fluents: frozenset[str] = frozenset(),
+    gates: Gates,
 ) -> tuple[Action, bool]:
     """The believed action without its unconfirmed kept literals, with an ``or`` per failure
     that several kept literals explain (as many as the variant cap allows); and whether
     anything was dropped."""
     kept = {str(lit.formula()): lit for lit in h.kept}
-    required = _required(h, clauses, disjunctive, fluents)
+    required = _required(h, clauses, disjunctive, gates)
     parts = _parts(believed.precondition)
     keep: list[Formula] = []
     dropped = False
@@ -194,7 +199,7 @@ def optimistic_task(
     if general is None:
         return None
     caps = Capabilities.of(skeleton)
-    fluents = _fluents(transitions)
+    fluents, gates = _fluents(transitions), _gates(transitions)
     taken = {a.name for a in skeleton.actions}
     compiled: list[Action] = []
     original: dict[str, str] = {}
@@ -218,9 +223,9 @@ def optimistic_task(
         candidates = candidate_literals(
             skeleton, action, negative=caps.negative, equality=caps.equality
         )
-        droppable = _droppable(believed, h, clauses, caps.disjunctive, fluents)
+        droppable = _droppable(believed, h, clauses, caps.disjunctive, gates)
         for k, lit in enumerate(droppable):
-            copy = _without(believed, [lit], h, every, candidates, fluents, caps.disjunctive)
+            copy = _without(believed, [lit], h, every, candidates, fluents, caps.disjunctive, gates)
             name = f"{action.name}{COPY_MARK}{k}"
             if copy is not None and name not in taken:
                 emit(copy, name, RELAX_COST)
@@ -228,7 +233,7 @@ def optimistic_task(
         # cabinet, not sliceable: no copy without one literal picks it up there, and this
         # one must open the cabinet first).
         general_copy = _without(
-            believed, droppable, h, every, candidates, fluents, caps.disjunctive
+            believed, droppable, h, every, candidates, fluents, caps.disjunctive, gates
         )
         if general_copy is not None and f"{action.name}{COPY_MARK}" not in taken:
             # As dear as dropping its literals one by one, and one more: at a flat price, a
@@ -262,10 +267,7 @@ def _fluents(transitions: Sequence[Transition]) -> frozenset[str]:
 
 
 def _required(
-    h: ActionHypothesis,
-    clauses: list[list[Literal]],
-    disjunctive: bool,
-    fluents: frozenset[str] = frozenset(),
+    h: ActionHypothesis, clauses: list[list[Literal]], disjunctive: bool, gates: Gates
 ) -> set[Literal]:
     """The kept literals a failure proved needed (the only one false then)."""
     required = set(h.confirmed) | {c[0] for c in clauses if len(c) == 1}
@@ -276,25 +278,48 @@ def _required(
         # failed in the closed cabinet); a positive one too when a kind it always had may
         # be the other half, negated (pick-up worked only from open fridges and cabinets,
         # failed from the closed fridge). The plan may test the other half.
-        required = {lit for lit in required if lit.positive and not _kinds_of(lit, h.kept, fluents)}
+        required = {lit for lit in required if lit.positive and not _kinds_of(lit, h.kept, gates)}
     return required
 
 
-def _kinds_of(literal: Literal, kept: Sequence[Literal], fluents: frozenset[str]) -> list[Literal]:
-    """The kept kinds of ``literal``'s arguments (unary positive literals of predicates never
-    seen to change, as ``(openable ?r)`` for ``(opened ?r)``) when ``literal`` is a
-    positive literal of a predicate seen to change: each negated may be its partner in an
-    ``or``."""
-    if not literal.positive or literal.atom.predicate not in fluents:
+def _kinds_of(literal: Literal, kept: Sequence[Literal], gates: Gates) -> list[Literal]:
+    """The kept kinds that gate ``literal`` (see :func:`_gates`): ``(openable ?r)`` for
+    ``(opened ?r)``; each negated may be its partner in an ``or``."""
+    atom = literal.atom
+    if not literal.positive or len(atom.args) != 1 or atom.predicate not in gates:
         return []
     return [
         k
         for k in kept
-        if k.positive
-        and len(k.atom.args) == 1
-        and k.atom.args[0] in literal.atom.args
-        and k.atom.predicate not in fluents
+        if k.positive and k.atom.args == atom.args and k.atom.predicate in gates[atom.predicate]
     ]
+
+
+def _gates(transitions: Sequence[Transition]) -> Gates:
+    """For each unary predicate seen to change and seen to hold of at least ``GATE_OBJECTS``
+    objects, the unary predicates never seen to change that held of every one of them:
+    ``opened`` only ever of ``openable`` receptacles. (A binary state such as ``(holds ?a
+    ?o)`` has no such kind, nor one seen of a single object: pairing "held" with the one
+    potato held so far, ``(heatable ?o)``, planned putting down a cup never picked up.)"""
+    fluents = _fluents(transitions)
+    common: dict[str, set[str]] = {}
+    objects: dict[str, set[str]] = {}
+    seen: set[frozenset[Atom]] = set()
+    for t in transitions:
+        for state in (t.before.true_atoms, t.after.true_atoms):
+            if state in seen:
+                continue
+            seen.add(state)
+            kinds: dict[str, set[str]] = {}
+            for a in state:
+                if len(a.args) == 1 and a.predicate not in fluents:
+                    kinds.setdefault(a.args[0], set()).add(a.predicate)
+            for a in state:
+                if len(a.args) == 1 and a.predicate in fluents:
+                    held = kinds.get(a.args[0], set())
+                    common[a.predicate] = common.get(a.predicate, held) & held
+                    objects.setdefault(a.predicate, set()).add(a.args[0])
+    return {q: frozenset(k) for q, k in common.items() if k and len(objects[q]) >= GATE_OBJECTS}
 
 
 def _droppable(
@@ -302,11 +327,11 @@ def _droppable(
     h: ActionHypothesis,
     clauses: list[list[Literal]],
     disjunctive: bool,
-    fluents: frozenset[str] = frozenset(),
+    gates: Gates,
 ) -> list[Literal]:
     """The believed precondition's kept literals that no failure proved needed."""
     parts = {str(p) for p in _parts(believed.precondition)}
-    required = _required(h, clauses, disjunctive, fluents)
+    required = _required(h, clauses, disjunctive, gates)
     return [lit for lit in h.kept if str(lit.formula()) in parts and lit not in required]
 
 
@@ -318,6 +343,7 @@ def _without(
     candidates: Sequence[Literal],
     fluents: frozenset[str],
     disjunctive: bool,
+    gates: Gates,
 ) -> Action | None:
     """``believed`` without the literals ``dropped``. A failure that no literal the copy
     still needs explains (every kept literal false then is dropped, or was never needed)
@@ -343,7 +369,7 @@ def _without(
             for lit in false_before(believed, candidates, t)
             if lit.positive and not lit.equality and lit.atom.predicate in fluents
         ]
-        kinds_here = {k for lit in false_kept for k in _kinds_of(lit, h.kept, fluents)}
+        kinds_here = {k for lit in false_kept for k in _kinds_of(lit, h.kept, gates)}
         kinds |= kinds_here
         choice = frozenset(lit for lit in false_kept if str(lit.formula()) not in gone)
         choice |= frozenset(partners) | {k.negated() for k in kinds_here}
