@@ -256,7 +256,12 @@ def test_the_most_general_copy_costs_as_much_as_dropping_its_literals_one_by_one
     singles.remove(f"pickup{COPY_MARK}")
     # (at-agent ?p), (at ?o ?p), (sliceable ?o) and (handempty), each dropped alone.
     assert len(singles) == 4 and all(cost(name) == RELAX_COST for name in singles)
-    assert cost(f"pickup{COPY_MARK}") == RELAX_COST * (len(singles) + 1)
+    # The general copy keeps the state literals pick-up was seen to change, (at ?o ?p) and
+    # (handempty), which a plan can make true, and drops the other two.
+    general = task.domain.action(f"pickup{COPY_MARK}")
+    assert str(general.precondition).count("Atom(") == 2
+    assert "'at'" in str(general.precondition) and "handempty" in str(general.precondition)
+    assert cost(f"pickup{COPY_MARK}") == RELAX_COST * (2 + 1)
 
 
 def test_a_plan_whose_step_failed_in_a_state_like_this_is_not_taken_again() -> None:

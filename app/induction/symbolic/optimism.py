@@ -231,15 +231,24 @@ def optimistic_task(
                 emit(copy, name, RELAX_COST)
         # The most general copy needs partners as the single ones do (the mug in the closed
         # cabinet, not sliceable: no copy without one literal picks it up there, and this
-        # one must open the cabinet first).
+        # one must open the cabinet first). It keeps the state literals, which a plan can
+        # make true (a single copy drops one): without them, once a plan needed it, being
+        # there came free, and the apple was "picked up" from the fridge across the house.
+        general_drops = [
+            lit for lit in droppable if not (lit.positive and lit.atom.predicate in fluents)
+        ]
         general_copy = _without(
-            believed, droppable, h, every, candidates, fluents, caps.disjunctive, gates
+            believed, general_drops, h, every, candidates, fluents, caps.disjunctive, gates
         )
-        if general_copy is not None and f"{action.name}{COPY_MARK}" not in taken:
+        if (
+            len(general_drops) > 1
+            and general_copy is not None
+            and f"{action.name}{COPY_MARK}" not in taken
+        ):
             # As dear as dropping its literals one by one, and one more: at a flat price, a
             # put from the hall with empty hands (every unconfirmed literal dropped at once)
             # undercut fetching the cup first, and tested nothing the goal waits on.
-            general_cost = RELAX_COST * (len(droppable) + 1)
+            general_cost = RELAX_COST * (len(general_drops) + 1)
             emit(general_copy, f"{action.name}{COPY_MARK}", general_cost)
     cost = Function(TOTAL_COST)
     domain = replace(
