@@ -12,14 +12,16 @@ out; or it fails, in a way no failure before could predict, and the error predic
 
 Where preconditions may be disjunctions, the plan relaxes as little as it can instead. Each
 learned action comes in copies: as believed (cost 1), without one unconfirmed literal each
-(``RELAX_COST``), and most general (``RELAX_COST`` per literal dropped, and one more); the
-planner minimises cost, so a plan drops a literal only where the goal needs it dropped, and
-walks to where the rest hold.
+(``RELAX_COST``), and most general, keeping only the state literals a plan can make true
+(``RELAX_COST`` per literal dropped, and one more); the planner minimises cost, so a plan
+drops a literal only where the goal needs it dropped, and walks to where the rest hold.
 (Dropping everything at once made plans such as "put the tomato in the drawer from the
 other room", which test nothing the goal is waiting on.) A copy that drops a literal some
 failure proved needed also needs, instead, one of the fluent atoms false at that failure:
 the other half of the ``or`` (put into a closed drawer failed, so the copy without
-``(not (openable ?r))`` needs ``(opened ?r)``, and the plan opens the drawer first).
+``(not (openable ?r))`` needs ``(opened ?r)``, and the plan opens the drawer first; and
+pick-up from the closed fridge failed, so the copy without ``(opened ?r)`` needs
+``(not (openable ?r))`` in its place, where "opened" was only seen of openable things).
 Elsewhere the copies cost the 30-domain sweep two goals and gained none (see README).
 
 Actions never seen to succeed are left out: nothing says what they do.
