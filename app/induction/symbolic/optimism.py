@@ -100,14 +100,19 @@ def optimistic_domain(
     likely: Domain,
     hypotheses: Mapping[str, ActionHypothesis],
     transitions: Sequence[Transition],
+    gates: Gates | None = None,
 ) -> Domain | None:
     """The believed domain with each learned action's unconfirmed precondition literals
     replaced by what its failures require; the actions never seen to succeed left out.
-    None when it is the believed domain itself (nothing to be optimistic about)."""
+    None when it is the believed domain itself (nothing to be optimistic about).
+    ``gates``: :func:`_gates` of ``transitions``, when the caller has it already."""
     actions: dict[str, Action] = {}
     relaxed = False
     disjunctive = Capabilities.of(skeleton).disjunctive
-    gates = _gates(transitions) if disjunctive else {}
+    if not disjunctive:
+        gates = {}
+    elif gates is None:
+        gates = _gates(transitions, _fluents(transitions))
     for action in skeleton.actions:
         h = hypotheses.get(action.name)
         if h is None or not h.known:
@@ -197,11 +202,12 @@ def optimistic_task(
     """The believed domain with relaxed copies of each learned action that has unconfirmed
     literals, and action costs that make the planner relax as little as it can; None when
     nothing is unconfirmed."""
-    general = optimistic_domain(skeleton, likely, hypotheses, transitions)
+    fluents = _fluents(transitions)
+    gates = _gates(transitions, fluents)  # one pass over every state seen, for both uses
+    general = optimistic_domain(skeleton, likely, hypotheses, transitions, gates)
     if general is None:
         return None
     caps = Capabilities.of(skeleton)
-    fluents, gates = _fluents(transitions), _gates(transitions)
     taken = {a.name for a in skeleton.actions}
     compiled: list[Action] = []
     original: dict[str, str] = {}
@@ -306,13 +312,13 @@ def _kinds_of(literal: Literal, kept: Sequence[Literal], gates: Gates) -> list[L
     ]
 
 
-def _gates(transitions: Sequence[Transition]) -> Gates:
+def _gates(transitions: Sequence[Transition], fluents: frozenset[str]) -> Gates:
     """For each unary predicate seen to change and seen to hold of at least ``GATE_OBJECTS``
     objects, the unary predicates never seen to change that held of every one of them:
     ``opened`` only ever of ``openable`` receptacles. (A binary state such as ``(holds ?a
     ?o)`` has no such kind, nor one seen of a single object: pairing "held" with the one
-    potato held so far, ``(heatable ?o)``, planned putting down a cup never picked up.)"""
-    fluents = _fluents(transitions)
+    potato held so far, ``(heatable ?o)``, planned putting down a cup never picked up.)
+    ``fluents``: :func:`_fluents` of ``transitions``."""
     common: dict[str, set[str]] = {}
     objects: dict[str, set[str]] = {}
     seen: set[frozenset[Atom]] = set()
