@@ -106,7 +106,25 @@ def literals_of(atoms: Sequence[Atom], *, negative: bool) -> list[Literal]:
 def candidate_literals(
     domain: Domain, action: Action, *, negative: bool, equality: bool
 ) -> list[Literal]:
-    """The precondition hypothesis space of ``action`` allowed by the requirements."""
+    """The precondition hypothesis space of ``action`` allowed by the requirements (a new
+    list each call; the space of a skeleton's action is built once, as every module asks
+    for it at every step)."""
+    key = (id(domain), id(action), negative, equality)
+    cached = _CANDIDATES.get(key)
+    if cached is None or cached[0] is not domain or cached[1] is not action:
+        if len(_CANDIDATES) > 1024:
+            _CANDIDATES.clear()
+        cached = (domain, action, _candidate_literals(domain, action, negative, equality))
+        _CANDIDATES[key] = cached
+    return list(cached[2])
+
+
+_CANDIDATES: dict[tuple[int, int, bool, bool], tuple[Domain, Action, list[Literal]]] = {}
+
+
+def _candidate_literals(
+    domain: Domain, action: Action, negative: bool, equality: bool
+) -> list[Literal]:
     literals = literals_of(lifted_atoms(domain, action_terms(domain, action)), negative=negative)
     if equality:
         hierarchy = domain.type_hierarchy

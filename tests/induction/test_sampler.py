@@ -555,6 +555,7 @@ def test_the_true_literals_found_by_the_index_are_those_each_literal_says() -> N
         *(Atom("near", (p, q)) for p in places for q in places),
         *(Atom("wet", (t,)) for t in things),
         Atom("busy", ()),
+        Atom("smelly", ("t1",)),  # a fact no literal of the action reads
     ]
     for _ in range(200):
         keys = _state_keys(frozenset(a for a in atoms if rng.random() < 0.4))
@@ -562,3 +563,19 @@ def test_the_true_literals_found_by_the_index_are_those_each_literal_says() -> N
         for lits, compiled in readers:
             each = {i for i, (key, pos) in enumerate(compiled) if (key(args) in keys) == pos}
             assert _TrueLiterals(action, lits, compiled).true_in(args, keys) == each
+
+
+def test_the_hypothesis_space_is_a_new_list_each_time() -> None:
+    # Built once per skeleton action, but a caller that extends its list changes no other's.
+    domain = parse_domain(
+        """
+        (define (domain d) (:requirements :strips)
+          (:predicates (p ?x) (q ?x ?y)) (:action a :parameters (?x ?y)))
+        """
+    )
+    action = domain.action("a")
+    first = candidate_literals(domain, action, negative=False, equality=False)
+    first.append(Literal(Atom("p", ("?z",))))
+    second = candidate_literals(domain, action, negative=False, equality=False)
+    assert second == first[:-1] and second is not first
+    assert len(candidate_literals(domain, action, negative=True, equality=False)) == 2 * len(second)

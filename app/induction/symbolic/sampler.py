@@ -840,6 +840,10 @@ class _Schema:
             else [([position[lit] for lit in c], i >= len(hard)) for i, c in enumerate(clauses)]
         )
         self.clause_sets = [(frozenset(m), is_soft) for m, is_soft in self.clause_index]
+        self.clauses_of: list[list[int]] = [[] for _ in literals]
+        for c, (members, _) in enumerate(self.clause_index):
+            for i in members:
+                self.clauses_of[i].append(c)
         self.total_absent = sum(self.absent)
         self.reader = _TrueLiterals(action, literals, self.compiled)
         posterior = list(prior)
@@ -985,11 +989,16 @@ class _Schema:
         # Summed over the few true literals (sorted: the same pattern, the same sum).
         true = sorted(self.reader.true_in(args, keys))
         logp = self.total_absent - sum(self.absent[i] for i in true)
-        for members, is_soft in self.clause_sets:
-            alive = sum(self.absent[i] for i in true if i in members)
-            if alive == 0.0 and not is_soft:
+        # Each clause's true literals summed in the order of ``true``, through the clauses
+        # each literal is in (a clause holds a few of hundreds of literals).
+        alive = [0.0] * len(self.clause_sets)
+        for i in true:
+            for c in self.clauses_of[i]:
+                alive[c] += self.absent[i]
+        for (_, is_soft), held in zip(self.clause_sets, alive, strict=True):
+            if held == 0.0 and not is_soft:
                 return None  # every literal false at an earlier failure is still false
-            logp += math.log(_clause_chance(alive, is_soft))
+            logp += math.log(_clause_chance(held, is_soft))
         return logp - (0.0 if len(set(args)) == len(args) else REPEATED_PENALTY)
 
     def score(
@@ -1202,6 +1211,12 @@ def _key_function(predicate: str, spec: tuple[int | str, ...]) -> Callable[[tupl
             i = int(spec[0])
             return lambda args: (predicate, (args[i],))
         return lambda args: (predicate, ())
+    if len(spec) == 2:  # a parameter and a constant, as (objecttype ?o knifetype)
+        first, second = spec
+        if isinstance(first, int):
+            return lambda args: (predicate, (args[first], second))  # type: ignore[return-value]
+        if isinstance(second, int):
+            return lambda args: (predicate, (first, args[second]))
     return lambda args: (predicate, tuple(args[i] if isinstance(i, int) else i for i in spec))
 
 
@@ -1253,6 +1268,11 @@ class _TrueLiterals:
                 self.at.setdefault((lit.atom.predicate, spec), i)
             else:
                 self.ground.append((i, (lit.atom.predicate, lit.atom.args)))
+        # What a state atom must share with some literal to be worth matching: most atoms
+        # about a grounding's objects relate them to objects outside it (every object at a
+        # location), and no literal reads those.
+        self.predicates = frozenset(predicate for predicate, _ in self.at)
+        self.constants = frozenset(x for _, spec in self.at for x in spec if isinstance(x, str))
 
     def true_in(self, args: tuple[str, ...], keys: set[_Key]) -> set[int]:
         if not self.exact:  # negative or equality literals: test each
@@ -1266,13 +1286,25 @@ class _TrueLiterals:
         for j, a in enumerate(args):
             where.setdefault(a, []).append(j)
         by_object = _by_object(keys)
+        constants = self.constants
         for obj in where:
             for predicate, atom_args in by_object.get(obj, ()):
-                options = [[*where.get(x, ()), x] for x in atom_args]
-                for spec in itertools.product(*options):
-                    i = self.at.get((predicate, spec))
-                    if i is not None:
-                        found.add(i)
+                if predicate not in self.predicates:
+                    continue
+                options: list[Sequence[int | str]] = []
+                for x in atom_args:
+                    slots = where.get(x)
+                    if slots is None:
+                        if x not in constants:
+                            break  # an object outside the grounding: no literal names it
+                        options.append((x,))
+                    else:
+                        options.append([*slots, x] if x in constants else slots)
+                else:
+                    for spec in itertools.product(*options):
+                        i = self.at.get((predicate, spec))
+                        if i is not None:
+                            found.add(i)
         return found
 
 
