@@ -839,7 +839,6 @@ class _Schema:
             if self.known
             else [([position[lit] for lit in c], i >= len(hard)) for i, c in enumerate(clauses)]
         )
-        self.clause_sets = [(frozenset(m), is_soft) for m, is_soft in self.clause_index]
         self.clauses_of: list[list[int]] = [[] for _ in literals]
         for c, (members, _) in enumerate(self.clause_index):
             for i in members:
@@ -991,11 +990,11 @@ class _Schema:
         logp = self.total_absent - sum(self.absent[i] for i in true)
         # Each clause's true literals summed in the order of ``true``, through the clauses
         # each literal is in (a clause holds a few of hundreds of literals).
-        alive = [0.0] * len(self.clause_sets)
+        alive = [0.0] * len(self.clause_index)
         for i in true:
             for c in self.clauses_of[i]:
                 alive[c] += self.absent[i]
-        for (_, is_soft), held in zip(self.clause_sets, alive, strict=True):
+        for (_, is_soft), held in zip(self.clause_index, alive, strict=True):
             if held == 0.0 and not is_soft:
                 return None  # every literal false at an earlier failure is still false
             logp += math.log(_clause_chance(held, is_soft))
@@ -1286,10 +1285,10 @@ class _TrueLiterals:
         for j, a in enumerate(args):
             where.setdefault(a, []).append(j)
         by_object = _by_object(keys)
-        constants = self.constants
+        predicates, constants = self.predicates, self.constants
         for obj in where:
             for predicate, atom_args in by_object.get(obj, ()):
-                if predicate not in self.predicates:
+                if predicate not in predicates:
                     continue
                 options: list[Sequence[int | str]] = []
                 for x in atom_args:
