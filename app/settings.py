@@ -38,6 +38,10 @@ class Settings(BaseSettings):
     # A job that made no progress for this long when a worker starts is resumed by it.
     stale_after_s: float = Field(360.0, gt=0)
 
+    # Fast Downward's translator and search forked by a server per process, not started by
+    # the driver (app.planner.forked): the same planner, a quarter of the time per call.
+    planner_fork_server: bool = True
+
     # Modules imported by the API and every worker before work starts, comma-separated: a
     # place to register environments of one's own (``app.envs.register``).
     plugins: str = ""

@@ -11,6 +11,11 @@ translator 0 s (it is killed at once), so it is ``max(2, ceil(timeout_s))``. A w
 timeout of ``timeout_s + 1 s`` on the subprocess is the safety net for a loaded machine or a
 hung process: it kills the whole process group (driver, translator, search).
 
+Unless switched off (``PSALMV_PLANNER_FORK_SERVER=false``), the translator and the search
+run through a per-process server that forks them (:mod:`app.planner.forked`): the same
+programs with the same options, limits and exit codes, without the two interpreter starts
+of the driver (about 0.2 s of a 0.25 s call). Portfolios always run through the driver.
+
 An input answered definitely before (a plan, or unsolvable) is answered again from the
 process's :mod:`app.planner.cache` without a subprocess.
 """
@@ -33,7 +38,9 @@ from pathlib import Path
 
 from app.planner.cache import PLANNER_CACHE, PlannerCache, input_key
 from app.planner.fd_output import explain, find_plan_file, parse_sas_plan, status_for
+from app.planner.forked import ServerUnavailable, server_for
 from app.planner.result import PlannerResult, PlannerStatus, PlannerUnavailableError
+from app.settings import get_settings
 
 DEFAULT_SEARCH = "lama-first"
 WALL_CLOCK_GRACE_S = 1.0
@@ -77,10 +84,16 @@ def known_aliases() -> frozenset[str]:
     driver_dir = locate().root / "driver"
     text = (driver_dir / "aliases.py").read_text(encoding="utf-8")
     aliases = set(re.findall(r'^ALIASES\["([^"]+)"\]', text, flags=re.MULTILINE))
-    portfolios = driver_dir / "portfolios"
-    if portfolios.is_dir():
-        aliases.update(p.stem.replace("_", "-") for p in portfolios.glob("*.py"))
-    return frozenset(aliases)
+    return frozenset(aliases | portfolios())
+
+
+@functools.cache
+def portfolios() -> frozenset[str]:
+    """The names of the driver's portfolios (several searches in turn, run by the driver)."""
+    folder = locate().root / "driver" / "portfolios"
+    if not folder.is_dir():
+        return frozenset()
+    return frozenset(p.stem.replace("_", "-") for p in folder.glob("*.py"))
 
 
 def search_arguments(search: str) -> tuple[list[str], list[str]]:
@@ -160,7 +173,12 @@ def _run(
         workdir = Path(tmp)
         (workdir / "domain.pddl").write_text(domain_text, encoding="utf-8")
         (workdir / "problem.pddl").write_text(problem_text, encoding="utf-8")
-        exit_code = run_in_process_group(command, workdir, timeout_s + WALL_CLOCK_GRACE_S)
+        wall_timeout_s = timeout_s + WALL_CLOCK_GRACE_S
+        ran, exit_code = _run_forked(
+            fd, workdir, search, timeout_s, memory_limit_mb, wall_timeout_s
+        )
+        if not ran:
+            exit_code = run_in_process_group(command, workdir, wall_timeout_s)
         elapsed = time.monotonic() - started
         if exit_code is None:
             return PlannerResult(
@@ -169,6 +187,34 @@ def _run(
                 message=f"killed after {timeout_s + WALL_CLOCK_GRACE_S:.1f}s wall-clock",
             )
         return _read_outcome(workdir, exit_code, elapsed)
+
+
+def _run_forked(
+    fd: FastDownward,
+    workdir: Path,
+    search: str,
+    timeout_s: float,
+    memory_limit_mb: int | None,
+    wall_timeout_s: float,
+) -> tuple[bool, int | None]:
+    """The call through this process's translate server (see :mod:`app.planner.forked`):
+    whether it ran, and the driver's exit code (None on a wall-clock timeout). It does not
+    run for a portfolio, nor when the server is busy, unavailable or switched off."""
+    search = search.strip()
+    if not get_settings().planner_fork_server or search in portfolios():
+        return False, None
+    alias, options = (search, None) if "(" not in search else (None, ["--search", search])
+    try:
+        return True, server_for(fd.root).try_run(
+            workdir,
+            alias=alias,
+            search=options,
+            time_limit_s=fd_time_limit(timeout_s),
+            memory_limit_mb=memory_limit_mb,
+            wall_timeout_s=wall_timeout_s,
+        )
+    except ServerUnavailable:
+        return False, None
 
 
 def _read_outcome(workdir: Path, exit_code: int, elapsed: float) -> PlannerResult:
