@@ -232,8 +232,9 @@ def optimistic_task(
             skeleton, action, negative=caps.negative, equality=caps.equality
         )
         droppable = _droppable(believed, h, clauses, caps.disjunctive, gates)
+        views = _FailureViews(believed, h, candidates, fluents)  # `every` outlives them
         for k, lit in enumerate(droppable):
-            copy = _without(believed, [lit], h, every, candidates, fluents, caps.disjunctive, gates)
+            copy = _without(believed, [lit], h, every, views, caps.disjunctive, gates)
             name = f"{action.name}{COPY_MARK}{k}"
             if copy is not None and name not in taken:
                 emit(copy, name, RELAX_COST)
@@ -245,9 +246,7 @@ def optimistic_task(
         general_drops = [
             lit for lit in droppable if not (lit.positive and lit.atom.predicate in fluents)
         ]
-        general_copy = _without(
-            believed, general_drops, h, every, candidates, fluents, caps.disjunctive, gates
-        )
+        general_copy = _without(believed, general_drops, h, every, views, caps.disjunctive, gates)
         if (
             len(general_drops) > 1
             and general_copy is not None
@@ -352,13 +351,42 @@ def _droppable(
     return [lit for lit in h.kept if str(lit.formula()) in parts and lit not in required]
 
 
+class _FailureViews:
+    """What each failure of an action showed false, read once for all of its copies: the
+    believed action's kept literals, and its positive fluent candidates (the partners)."""
+
+    def __init__(
+        self,
+        believed: Action,
+        h: ActionHypothesis,
+        candidates: Sequence[Literal],
+        fluents: frozenset[str],
+    ) -> None:
+        self.believed, self.h, self.candidates, self.fluents = believed, h, candidates, fluents
+        self._kept: dict[int, list[Literal]] = {}
+        self._partners: dict[int, list[Literal]] = {}
+
+    def false_kept(self, t: Transition) -> list[Literal]:
+        if id(t) not in self._kept:
+            self._kept[id(t)] = false_before(self.believed, self.h.kept, t)
+        return self._kept[id(t)]
+
+    def partners(self, t: Transition) -> list[Literal]:
+        if id(t) not in self._partners:
+            self._partners[id(t)] = [
+                lit
+                for lit in false_before(self.believed, self.candidates, t)
+                if lit.positive and not lit.equality and lit.atom.predicate in self.fluents
+            ]
+        return self._partners[id(t)]
+
+
 def _without(
     believed: Action,
     dropped: Sequence[Literal],
     h: ActionHypothesis,
     failures: Sequence[Transition],
-    candidates: Sequence[Literal],
-    fluents: frozenset[str],
+    views: _FailureViews,
     disjunctive: bool,
     gates: Gates,
 ) -> Action | None:
@@ -375,17 +403,11 @@ def _without(
     still = {str(p) for p in _parts(believed.precondition)} - gone
     options: list[frozenset[Literal]] = []
     kinds: set[Literal] = set()
-    for t in failures:
-        if not disjunctive:
-            continue
-        false_kept = false_before(believed, h.kept, t)
+    for t in failures if disjunctive else ():
+        false_kept = views.false_kept(t)
         if not false_kept or any(str(lit.formula()) in still for lit in false_kept):
             continue  # unexplained, or explained by a literal the copy keeps
-        partners = [
-            lit
-            for lit in false_before(believed, candidates, t)
-            if lit.positive and not lit.equality and lit.atom.predicate in fluents
-        ]
+        partners = views.partners(t)
         kinds_here = {k for lit in false_kept for k in _kinds_of(lit, h.kept, gates)}
         kinds |= kinds_here
         choice = frozenset(lit for lit in false_kept if str(lit.formula()) not in gone)

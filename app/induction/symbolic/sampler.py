@@ -700,7 +700,8 @@ def _candidates(
 ) -> list[GroundAction]:
     """The sampled groundings of the action, and those the beam builds as most satisfied."""
     candidates = list(groundings.get(action.name, ()))
-    return candidates + [g for g in schema.beam(action, table, keys) if g not in candidates]
+    sampled = set(candidates)
+    return candidates + [g for g in schema.beam(action, table, keys) if g not in sampled]
 
 
 def _best_action(

@@ -163,7 +163,7 @@ def propose_semantics(
             by_action[t.action.name].append(t)
     mirrors = mirrored_predicates(skeleton, transitions)
     hypotheses = {
-        a.name: learn_action(skeleton, a, by_action[a.name], objects, caps, mirrors)
+        a.name: _LEARNED.learn(skeleton, a, by_action[a.name], objects, caps, mirrors)
         for a in skeleton.actions
     }
     known = {name: h.effect for name, h in hypotheses.items() if h.known}
@@ -188,6 +188,48 @@ def propose_semantics(
         if h.known
     }
     return SemanticsProposal(actions, hypotheses)
+
+
+class _LastLearned:
+    """The last hypothesis learned per action, with what it was learned from. Each
+    iteration relearns every action from all transitions, but only the actions just tried
+    have new ones (household: 2330 learnings in a run of 233 iterations, 16% of its time);
+    the same inputs give the same hypothesis. Inputs are compared by identity first, then
+    by value (a state read back from the database has new, equal transitions)."""
+
+    MAX_ENTRIES = 256
+
+    def __init__(self) -> None:
+        self._entries: dict[tuple[str, int], tuple[tuple[object, ...], ActionHypothesis]] = {}
+
+    def learn(
+        self,
+        domain: Domain,
+        action: Action,
+        transitions: Sequence[Transition],
+        objects: Mapping[str, tuple[str, ...]],
+        caps: Capabilities,
+        mirrors: frozenset[tuple[str, str]],
+    ) -> ActionHypothesis:
+        key = (action.name, len(transitions))
+        inputs = (domain, action, tuple(transitions), dict(objects), caps, mirrors)
+        entry = self._entries.get(key)
+        if entry is not None and all(_same(a, b) for a, b in zip(entry[0], inputs, strict=True)):
+            return entry[1]
+        learned = learn_action(domain, action, transitions, objects, caps, mirrors)
+        if len(self._entries) >= self.MAX_ENTRIES:
+            self._entries.pop(next(iter(self._entries)))  # the oldest
+        self._entries[key] = (inputs, learned)
+        return learned
+
+
+def _same(a: object, b: object) -> bool:
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(x is y or x == y for x, y in zip(a, b, strict=True))
+    return a is b or a == b
+
+
+_LEARNED = _LastLearned()
 
 
 def learn_action(
