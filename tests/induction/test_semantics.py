@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from app.induction.evidence import Snapshot, Transition
 from app.induction.symbolic.semantics import Capabilities, propose_semantics
 from app.pddl.model import (
@@ -301,3 +303,36 @@ def test_the_sure_outcome_of_a_learned_action_is_its_unconditional_effects_groun
         (Atom("at", ("hall",)), True),
         (Atom("seen", ("hall",)), True),
     }
+
+
+def test_a_hypothesis_is_learned_again_only_when_its_inputs_change(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from app.induction.symbolic import semantics
+
+    first = step("t1", atoms("q t1", "r t1"), atoms("q t1", "r t1", "s t1"))
+    second = step("t2", atoms("q t2"), atoms("q t2", "s t2"))
+    calls: list[int] = []
+    learn = semantics.learn_action
+
+    def counting(*args, **kwargs):  # type: ignore[no-untyped-def]
+        calls.append(len(args[2]))
+        return learn(*args, **kwargs)
+
+    memo = semantics._LastLearned()
+    monkeypatch.setattr(semantics, "learn_action", counting)
+    caps = Capabilities.of(DOMAIN)
+    action = DOMAIN.action("a")
+    once = memo.learn(DOMAIN, action, [first], OBJECTS, caps, frozenset())
+    again = memo.learn(DOMAIN, action, [first], OBJECTS, caps, frozenset())
+    # Equal transitions read back (new objects) are the same input.
+    copy = Transition.from_json(first.to_json())
+    assert copy is not first and copy == first
+    read_back = memo.learn(DOMAIN, action, [copy], OBJECTS, caps, frozenset())
+    assert calls == [1] and once is again is read_back
+    two = memo.learn(DOMAIN, action, [first, second], OBJECTS, caps, frozenset())
+    other_objects = {**OBJECTS, "thing": ("t1", "t2")}
+    memo.learn(DOMAIN, action, [first], other_objects, caps, frozenset())
+    assert calls == [1, 2, 1]
+    assert two == learn(DOMAIN, action, [first, second], OBJECTS, caps, frozenset())
+    assert two.precondition != once.precondition  # (r ?x) ruled out by the second
