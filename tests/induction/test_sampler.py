@@ -17,6 +17,7 @@ from app.induction.symbolic.sampler import (
     _initial_named,
     _local_to,
     _Schema,
+    _schemas,
     _state_keys,
     _TrueLiterals,
     _undo_tries,
@@ -579,3 +580,54 @@ def test_the_hypothesis_space_is_a_new_list_each_time() -> None:
     second = candidate_literals(domain, action, negative=False, equality=False)
     assert second == first[:-1] and second is not first
     assert len(candidate_literals(domain, action, negative=True, equality=False)) == 2 * len(second)
+
+
+# Taking from a closed box failed, which confirms (opened ?r); a table is no box at all.
+SHELVES = """
+    (define (domain shelves)
+      (:requirements :strips {extra})
+      (:predicates (in ?o ?r) (openable ?r) (opened ?r) (holding ?o))
+      (:action open :parameters (?r))
+      (:action take :parameters (?o ?r)))
+    """
+
+
+def _shelves_schema(disjunctive: bool) -> tuple[_Schema, set[tuple[str, tuple[str, ...]]]]:
+    extra = ":disjunctive-preconditions" if disjunctive else ""
+    skeleton = parse_domain(SHELVES.format(extra=extra))
+    boxes = {Atom("openable", (b,)) for b in ("box1", "box2", "box3")}
+    items = {Atom("in", ("o1", "box1")), Atom("in", ("o2", "box2")), Atom("in", ("o3", "table"))}
+    start = frozenset(boxes | items)
+    opened = {b: Atom("opened", (b,)) for b in ("box1", "box3")}
+    history = [
+        Transition(
+            GroundAction("open", ("box1",)), Snapshot(start), Snapshot(start | {opened["box1"]})
+        ),
+        Transition(
+            GroundAction("open", ("box3",)),
+            Snapshot(start | {opened["box1"]}),
+            Snapshot(start | set(opened.values())),
+        ),
+    ]
+    now = start | set(opened.values())
+    took = (now - {Atom("in", ("o1", "box1"))}) | {Atom("holding", ("o1",))}
+    history.append(Transition(GroundAction("take", ("o1", "box1")), Snapshot(now), Snapshot(took)))
+    history.append(Transition(GroundAction("take", ("o2", "box2")), Snapshot(took), Snapshot(took)))
+    names = ("o1", "o2", "o3", "box1", "box2", "box3", "table")
+    ctx = untyped_context(skeleton, names, took, Atom("holding", ("o3",)), history)
+    hypothesis = ctx.proposal.hypotheses["take"]  # type: ignore[union-attr]
+    assert "(opened ?r)" in [str(lit) for lit in hypothesis.confirmed]
+    schemas = _schemas(ctx, ctx.proposal.hypotheses)  # type: ignore[union-attr]
+    return schemas["take"], _state_keys(took)
+
+
+def test_a_confirmed_literal_is_tested_where_a_kind_it_was_confirmed_of_is_false_too() -> None:
+    # (opened ?r) was confirmed of a box, which is openable: under :disjunctive-preconditions
+    # taking from the table may need nothing of the kind, (or (not (openable ?r)) (opened ?r)).
+    take, keys = _shelves_schema(disjunctive=True)
+    scored = take.score(GroundAction("take", ("o3", "table")), keys)
+    assert scored is not None and scored[0][0] == 1  # a test (TIER_TEST)
+    assert take.score(GroundAction("take", ("o2", "box2")), keys) is None  # a closed box
+    # Without disjunctions the confirmed literal is simply needed.
+    strict, keys = _shelves_schema(disjunctive=False)
+    assert strict.score(GroundAction("take", ("o3", "table")), keys) is None

@@ -79,7 +79,7 @@ GATE_OBJECTS = 2  # objects a state must be seen of before a kind common to them
 COPY_MARK = "--relax"  # copies are named <action>--relax<k>, unless the skeleton has the name
 
 
-# A unary state predicate -> the kinds every object it was seen of had (see _gates).
+# A unary state predicate -> the kinds every object it was seen of had (see kind_gates).
 Gates = Mapping[str, frozenset[str]]
 
 
@@ -105,14 +105,14 @@ def optimistic_domain(
     """The believed domain with each learned action's unconfirmed precondition literals
     replaced by what its failures require; the actions never seen to succeed left out.
     None when it is the believed domain itself (nothing to be optimistic about).
-    ``gates``: :func:`_gates` of ``transitions``, when the caller has it already."""
+    ``gates``: :func:`kind_gates` of ``transitions``, when the caller has it already."""
     actions: dict[str, Action] = {}
     relaxed = False
     disjunctive = Capabilities.of(skeleton).disjunctive
     if not disjunctive:
         gates = {}
     elif gates is None:
-        gates = _gates(transitions, _fluents(transitions))
+        gates = kind_gates(transitions, fluent_predicates(transitions))
     for action in skeleton.actions:
         h = hypotheses.get(action.name)
         if h is None or not h.known:
@@ -202,8 +202,8 @@ def optimistic_task(
     """The believed domain with relaxed copies of each learned action that has unconfirmed
     literals, and action costs that make the planner relax as little as it can; None when
     nothing is unconfirmed."""
-    fluents = _fluents(transitions)
-    gates = _gates(transitions, fluents)  # one pass over every state seen, for both uses
+    fluents = fluent_predicates(transitions)
+    gates = kind_gates(transitions, fluents)  # one pass over every state seen, for both uses
     general = optimistic_domain(skeleton, likely, hypotheses, transitions, gates)
     if general is None:
         return None
@@ -277,7 +277,7 @@ def optimistic_task(
     return OptimisticTask(domain, costed, original)
 
 
-def _fluents(transitions: Sequence[Transition]) -> frozenset[str]:
+def fluent_predicates(transitions: Sequence[Transition]) -> frozenset[str]:
     """The predicates some action was seen to change."""
     return frozenset(a.predicate for t in transitions for a in t.shown_changes)
 
@@ -294,12 +294,14 @@ def _required(
         # failed in the closed cabinet); a positive one too when a kind it always had may
         # be the other half, negated (pick-up worked only from open fridges and cabinets,
         # failed from the closed fridge). The plan may test the other half.
-        required = {lit for lit in required if lit.positive and not _kinds_of(lit, h.kept, gates)}
+        required = {
+            lit for lit in required if lit.positive and not gating_kinds(lit, h.kept, gates)
+        }
     return required
 
 
-def _kinds_of(literal: Literal, kept: Sequence[Literal], gates: Gates) -> list[Literal]:
-    """The kept kinds that gate ``literal`` (see :func:`_gates`): ``(openable ?r)`` for
+def gating_kinds(literal: Literal, kept: Sequence[Literal], gates: Gates) -> list[Literal]:
+    """The kept kinds that gate ``literal`` (see :func:`kind_gates`): ``(openable ?r)`` for
     ``(opened ?r)``; each negated may be its partner in an ``or``."""
     atom = literal.atom
     if not literal.positive or len(atom.args) != 1 or atom.predicate not in gates:
@@ -311,13 +313,13 @@ def _kinds_of(literal: Literal, kept: Sequence[Literal], gates: Gates) -> list[L
     ]
 
 
-def _gates(transitions: Sequence[Transition], fluents: frozenset[str]) -> Gates:
+def kind_gates(transitions: Sequence[Transition], fluents: frozenset[str]) -> Gates:
     """For each unary predicate seen to change and seen to hold of at least ``GATE_OBJECTS``
     objects, the unary predicates never seen to change that held of every one of them:
     ``opened`` only ever of ``openable`` receptacles. (A binary state such as ``(holds ?a
     ?o)`` has no such kind, nor one seen of a single object: pairing "held" with the one
     potato held so far, ``(heatable ?o)``, planned putting down a cup never picked up.)
-    ``fluents``: :func:`_fluents` of ``transitions``."""
+    ``fluents``: :func:`fluent_predicates` of ``transitions``."""
     common: dict[str, set[str]] = {}
     objects: dict[str, set[str]] = {}
     seen: set[frozenset[Atom]] = set()
@@ -395,7 +397,7 @@ def _without(
     needs, in their place, one of those kept literals not dropped, one of the positive
     fluent literals false then (a partner in an ``or``: something to make true), whose
     negations the copy drops too, or, for a dropped fluent literal, the negation of a kind
-    it always had (see :func:`_kinds_of`), which the copy drops too. None when a certain
+    it always had (see :func:`gating_kinds`), which the copy drops too. None when a certain
     failure leaves no such option: the copy would fail as it did. Without disjunctions
     there is no partner to need: a certain failure would have proved a dropped literal
     needed, and a doubtful one may have been a success."""
@@ -408,7 +410,7 @@ def _without(
         if not false_kept or any(str(lit.formula()) in still for lit in false_kept):
             continue  # unexplained, or explained by a literal the copy keeps
         partners = views.partners(t)
-        kinds_here = {k for lit in false_kept for k in _kinds_of(lit, h.kept, gates)}
+        kinds_here = {k for lit in false_kept for k in gating_kinds(lit, h.kept, gates)}
         kinds |= kinds_here
         choice = frozenset(lit for lit in false_kept if str(lit.formula()) not in gone)
         choice |= frozenset(partners) | {k.negated() for k in kinds_here}

@@ -46,8 +46,14 @@ from app.induction.symbolic.classes import (
 )
 from app.induction.symbolic.kin import kin_of
 from app.induction.symbolic.names import named_capabilities, result_slots
-from app.induction.symbolic.optimism import plan_optimistically
-from app.induction.symbolic.semantics import ActionHypothesis
+from app.induction.symbolic.optimism import (
+    Gates,
+    fluent_predicates,
+    gating_kinds,
+    kind_gates,
+    plan_optimistically,
+)
+from app.induction.symbolic.semantics import ActionHypothesis, Capabilities
 from app.induction.symbolic.situation import SeenSituations
 from app.pddl.evaluation import conjuncts
 from app.pddl.grounding import Grounder, ObjectTable
@@ -676,6 +682,9 @@ def _schemas(
     )
     if not trust_confirmed:
         hypotheses = {name: replace(h, confirmed=()) for name, h in hypotheses.items()}
+    gates: Gates = {}
+    if Capabilities.of(context.skeleton).disjunctive:
+        gates = kind_gates(context.transitions, fluent_predicates(context.transitions))
     return {
         action.name: _Schema(
             context.skeleton,
@@ -686,6 +695,7 @@ def _schemas(
             _sibling_literals(context.skeleton, action, hypotheses),
             classes,
             goal,
+            gates,
         )
         for action in context.skeleton.actions
     }
@@ -770,6 +780,7 @@ class _Schema:
         siblings: frozenset[Literal] = frozenset(),
         classes: ObjectClasses | None = None,
         goal: frozenset[_Key] = frozenset(),
+        gates: Gates | None = None,
     ) -> None:
         self.hypothesis = hypothesis
         self.recent = recent
@@ -858,6 +869,15 @@ class _Schema:
         self.penalties = [1.0 if self.known else -math.log1p(-p) for p in posterior]
         confirmed = set(hypothesis.confirmed) if hypothesis is not None else set()
         self.confirmed = [lit in confirmed for lit in literals]
+        # A confirmed literal's kinds (see optimism.kind_gates): a failure confirmed
+        # (opened ?r) where (openable ?r) held, so where the kind is false too the literal
+        # may not be needed at all, as in (or (not (openable ?r)) (opened ?r)).
+        self.kinds = [
+            frozenset(position[k] for k in gating_kinds(lit, literals, gates or {}))
+            if self.confirmed[i]
+            else frozenset()
+            for i, lit in enumerate(literals)
+        ]
 
     def approach(
         self,
@@ -1018,7 +1038,9 @@ class _Schema:
         assert self.hypothesis is not None
         if not false:
             return (TIER_KNOWN, 2.0 / (1 + self.hypothesis.successes) - repeated), True
-        if any(self.confirmed[i] for i in false) or len(false) > 3:
+        if len(false) > 3 or any(
+            self.confirmed[i] and self.kinds[i].isdisjoint(false) for i in false
+        ):
             return None
         return (TIER_TEST, -float(len(false)) - repeated), False
 
