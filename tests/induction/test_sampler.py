@@ -631,3 +631,42 @@ def test_a_confirmed_literal_is_tested_where_a_kind_it_was_confirmed_of_is_false
     # Without disjunctions the confirmed literal is simply needed.
     strict, keys = _shelves_schema(disjunctive=False)
     assert strict.score(GroundAction("take", ("o3", "table")), keys) is None
+
+
+def test_a_test_counts_the_kind_literals_of_one_object_as_one_question() -> None:
+    # Only an apple was picked up: (red ?o) (round ?o) (sweet ?o) (fruit ?o) held, and no
+    # action changed them. A knife lacks all four: one question (is its kind needed?), not
+    # four, so it is tested. Once paint is seen to change them they are states, not a kind.
+    skeleton = parse_domain(
+        """
+        (define (domain kitchen)
+          (:requirements :strips)
+          (:predicates (red ?o) (round ?o) (sweet ?o) (fruit ?o) (on ?o ?s) (held ?o) (free))
+          (:action pick :parameters (?o ?s))
+          (:action paint :parameters (?o)))
+        """
+    )
+    kinds = ("red", "round", "sweet", "fruit")
+    start = frozenset(
+        {Atom(p, (o,)) for p in kinds for o in ("a1", "a2")}
+        | {Atom("on", ("a1", "s")), Atom("on", ("knife", "s")), Atom("free", ())}
+    )
+    took = (start - {Atom("on", ("a1", "s")), Atom("free", ())}) | {Atom("held", ("a1",))}
+    history = [Transition(GroundAction("pick", ("a1", "s")), Snapshot(start), Snapshot(took))]
+    names = ("a1", "a2", "knife", "s")
+    goal = Atom("held", ("knife",))
+
+    def test_of_the_knife(transitions: list[Transition]) -> object:
+        ctx = untyped_context(skeleton, names, start, goal, transitions)
+        pick = _schemas(ctx, ctx.proposal.hypotheses)["pick"]  # type: ignore[union-attr]
+        scored = pick.score(GroundAction("pick", ("knife", "s")), _state_keys(start))
+        return None if scored is None else scored[0]
+
+    assert test_of_the_knife(history) == (1, -4.0)  # a test, ranked by its four literals
+    painted = [
+        Transition(
+            GroundAction("paint", ("a2",)), Snapshot(took), Snapshot(took - {Atom(p, ("a2",))})
+        )
+        for p in kinds
+    ]
+    assert test_of_the_knife(history + painted) is None  # four questions: too many

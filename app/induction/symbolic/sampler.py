@@ -683,8 +683,9 @@ def _schemas(
     if not trust_confirmed:
         hypotheses = {name: replace(h, confirmed=()) for name, h in hypotheses.items()}
     gates: Gates = {}
+    fluents = fluent_predicates(context.transitions)
     if Capabilities.of(context.skeleton).disjunctive:
-        gates = kind_gates(context.transitions, fluent_predicates(context.transitions))
+        gates = kind_gates(context.transitions, fluents)
     return {
         action.name: _Schema(
             context.skeleton,
@@ -696,6 +697,7 @@ def _schemas(
             classes,
             goal,
             gates,
+            fluents,
         )
         for action in context.skeleton.actions
     }
@@ -781,6 +783,7 @@ class _Schema:
         classes: ObjectClasses | None = None,
         goal: frozenset[_Key] = frozenset(),
         gates: Gates | None = None,
+        fluents: frozenset[str] | None = None,
     ) -> None:
         self.hypothesis = hypothesis
         self.recent = recent
@@ -872,6 +875,13 @@ class _Schema:
         # A confirmed literal's kinds (see optimism.kind_gates): a failure confirmed
         # (opened ?r) where (openable ?r) held, so where the kind is false too the literal
         # may not be needed at all, as in (or (not (openable ?r)) (opened ?r)).
+        # The parameter a kind literal is about ((heatable ?o), (receptacletype ?r fridgetype):
+        # a predicate never seen to change, over one parameter), else None. A test counts an
+        # object of another kind once, whatever number of its kind literals are false: a
+        # knife picked up where only apples were is one question, not four.
+        self.kind_of: list[int | None] = [
+            _kind_parameter(lit, index, fluents) if self.known else None for lit in literals
+        ]
         self.kinds = [
             frozenset(position[k] for k in gating_kinds(lit, literals, gates or {}))
             if self.confirmed[i]
@@ -1038,11 +1048,26 @@ class _Schema:
         assert self.hypothesis is not None
         if not false:
             return (TIER_KNOWN, 2.0 / (1 + self.hypothesis.successes) - repeated), True
-        if len(false) > 3 or any(
+        if self._questions(false) > 3 or any(
             self.confirmed[i] and self.kinds[i].isdisjoint(false) for i in false
         ):
             return None
         return (TIER_TEST, -float(len(false)) - repeated), False
+
+    def _questions(self, false: list[int]) -> int:
+        """What a test asks: each false literal, but the false kind literals of one
+        parameter together (see ``kind_of``)."""
+        kinds = {self.kind_of[i] for i in false if self.kind_of[i] is not None}
+        return sum(1 for i in false if self.kind_of[i] is None) + len(kinds)
+
+
+def _kind_parameter(
+    literal: Literal, index: Mapping[str, int], fluents: frozenset[str] | None
+) -> int | None:
+    if fluents is None or literal.equality or literal.atom.predicate in fluents:
+        return None
+    params = {index[a] for a in literal.atom.args if a in index}
+    return params.pop() if len(params) == 1 else None
 
 
 # Exploration order: an action never seen to succeed, then a test of unconfirmed
