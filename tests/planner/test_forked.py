@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from app.planner import PlannerStatus, run_fast_downward
+from app.planner import PlannerStatus, fast_downward, run_fast_downward
 from app.planner.fast_downward import locate
 from app.planner.forked import ForkServer, ServerBusy, ServerUnavailable, server_for
 from app.settings import get_settings
@@ -51,6 +51,17 @@ def _task_dir(benchmarks: Path, domain: str, problem: str) -> Path:
     shutil.copy(benchmarks / domain / "domain.pddl", workdir / "domain.pddl")
     shutil.copy(benchmarks / domain / problem, workdir / "problem.pddl")
     return workdir
+
+
+def _lama(server: ForkServer, workdir: Path) -> int | None:
+    return server.try_run(
+        workdir,
+        alias="lama-first",
+        search=None,
+        time_limit_s=10,
+        memory_limit_mb=None,
+        wall_timeout_s=10,
+    )
 
 
 def _hard_task_dir(benchmarks: Path) -> Path:
@@ -96,9 +107,7 @@ def test_a_wall_clock_timeout_kills_the_server_and_the_next_call_starts_one(
 ) -> None:
     server = ForkServer(locate().root)
     try:
-        easy = _task_dir(benchmarks, "blocksworld", "p01.pddl")
-        assert server.try_run(easy, alias="lama-first", search=None, time_limit_s=10,
-                              memory_limit_mb=None, wall_timeout_s=10) == 0  # fmt: skip
+        assert _lama(server, _task_dir(benchmarks, "blocksworld", "p01.pddl")) == 0
         assert server._process is not None
         group = server._process.pid
         workdir = _hard_task_dir(benchmarks)
@@ -114,15 +123,7 @@ def test_a_wall_clock_timeout_kills_the_server_and_the_next_call_starts_one(
         assert code is None and time.monotonic() - started < 3
         assert server._process is None
         assert _group_gone(group)  # the server and the search it forked
-        again = server.try_run(
-            _task_dir(benchmarks, "blocksworld", "p01.pddl"),
-            alias="lama-first",
-            search=None,
-            time_limit_s=10,
-            memory_limit_mb=None,
-            wall_timeout_s=10,
-        )
-        assert again == 0
+        assert _lama(server, _task_dir(benchmarks, "blocksworld", "p01.pddl")) == 0
     finally:
         server.stop()
 
@@ -139,10 +140,19 @@ def _group_gone(group: int, wait_s: float = 5.0) -> bool:
     return False
 
 
-def test_a_busy_server_sends_the_caller_to_the_driver(benchmarks: Path) -> None:
-    server = ForkServer(locate().root)
-    taken = threading.Event()
-    release = threading.Event()
+def test_a_busy_server_sends_the_caller_to_the_driver(
+    benchmarks: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    server = server_for(locate().root)
+    driver_calls: list[int] = []
+    run_driver = fast_downward.run_in_process_group
+
+    def counted(*args, **kwargs):  # type: ignore[no-untyped-def]
+        driver_calls.append(1)
+        return run_driver(*args, **kwargs)
+
+    monkeypatch.setattr(fast_downward, "run_in_process_group", counted)
+    taken, release = threading.Event(), threading.Event()
 
     def hold() -> None:
         with server._lock:
@@ -154,19 +164,13 @@ def test_a_busy_server_sends_the_caller_to_the_driver(benchmarks: Path) -> None:
     taken.wait(5)
     try:
         with pytest.raises(ServerBusy):
-            server.try_run(
-                _task_dir(benchmarks, "blocksworld", "p01.pddl"),
-                alias="lama-first",
-                search=None,
-                time_limit_s=10,
-                memory_limit_mb=None,
-                wall_timeout_s=10,
-            )
-        # and run_fast_downward, meeting the busy server, runs the driver
+            _lama(server, _task_dir(benchmarks, "blocksworld", "p01.pddl"))
+        texts = _texts(benchmarks, "blocksworld", "p01.pddl")
+        assert run_fast_downward(*texts, cache=None).solved and driver_calls == [1]
     finally:
         release.set()
         holder.join()
-        server.stop()
+    assert run_fast_downward(*texts, cache=None).solved and driver_calls == [1]  # the server
 
 
 def test_a_server_that_died_is_replaced(benchmarks: Path) -> None:
@@ -187,14 +191,7 @@ def test_a_server_that_fails_mid_call_is_unavailable(benchmarks: Path) -> None:
         workdir = _task_dir(benchmarks, "blocksworld", "p01.pddl")
         shutil.rmtree(workdir)  # the server cannot enter it: it answers with an error
         with pytest.raises(ServerUnavailable, match="FileNotFoundError"):
-            server.try_run(
-                workdir,
-                alias="lama-first",
-                search=None,
-                time_limit_s=10,
-                memory_limit_mb=None,
-                wall_timeout_s=10,
-            )
+            _lama(server, workdir)
     finally:
         server.stop()
 
