@@ -88,7 +88,13 @@ class ForkServer:
         except OSError as exc:
             self.stop()
             raise ServerUnavailable(f"the planner server did not take the task: {exc}") from exc
-        line = self._read_line(process, wall_timeout_s)
+        try:
+            line = self._read_line(process, wall_timeout_s)
+        except BaseException:
+            # Interrupted while the task runs (a Celery soft time limit, ^C): its reply
+            # would be read as the next call's, so the server goes with it.
+            self.stop()
+            raise
         if line is None:
             self.stop()
             return None

@@ -226,3 +226,27 @@ def test_switched_off_the_driver_runs(benchmarks: Path, driver_only: None) -> No
     server.stop()
     assert run_fast_downward(*texts, cache=None).solved
     assert server._process is None
+
+
+def test_a_call_interrupted_while_waiting_stops_the_server(
+    benchmarks: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A Celery soft time limit raises inside the wait: the task's late reply must not be
+    read as the next call's."""
+    server = ForkServer(locate().root)
+    try:
+        assert _lama(server, _task_dir(benchmarks, "blocksworld", "p01.pddl")) == 0
+        first = server._process
+        assert first is not None
+
+        def interrupted(*args: object) -> bytes | None:
+            raise KeyboardInterrupt
+
+        with monkeypatch.context() as patch:
+            patch.setattr(ForkServer, "_read_line", staticmethod(interrupted))
+            with pytest.raises(KeyboardInterrupt):
+                _lama(server, _hard_task_dir(benchmarks))
+        assert server._process is None and first.poll() is not None
+        assert _lama(server, _task_dir(benchmarks, "blocksworld", "p01.pddl")) == 0
+    finally:
+        server.stop()
