@@ -97,7 +97,8 @@ def _handle(request: dict[str, Any], search_binary: str, aliases: Any) -> int:
     try:
         pid = os.fork()
         if pid == 0:
-            _redirect(out, err)
+            # Not the request pipe: the translator reads files only, and must take nothing.
+            _redirect(out, err, os.open(os.devnull, os.O_RDONLY))
             _translate_child(time_limit, memory)
         code, cpu = _wait(pid)
         if code != 0:
