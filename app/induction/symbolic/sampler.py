@@ -872,9 +872,6 @@ class _Schema:
         self.penalties = [1.0 if self.known else -math.log1p(-p) for p in posterior]
         confirmed = set(hypothesis.confirmed) if hypothesis is not None else set()
         self.confirmed = [lit in confirmed for lit in literals]
-        # A confirmed literal's kinds (see optimism.kind_gates): a failure confirmed
-        # (opened ?r) where (openable ?r) held, so where the kind is false too the literal
-        # may not be needed at all, as in (or (not (openable ?r)) (opened ?r)).
         # The parameter a kind literal is about ((heatable ?o), (receptacletype ?r fridgetype):
         # a predicate never seen to change, over one parameter), else None. A test counts an
         # object of another kind once, whatever number of its kind literals are false: a
@@ -882,7 +879,10 @@ class _Schema:
         self.kind_of: list[int | None] = [
             _kind_parameter(lit, index, fluents) if self.known else None for lit in literals
         ]
-        self.kinds = [
+        # The kinds that gate each confirmed literal (see optimism.kind_gates): a failure
+        # confirmed (opened ?r) where (openable ?r) held, so where the kind is false too the
+        # literal may not be needed at all, as in (or (not (openable ?r)) (opened ?r)).
+        self.gating = [
             frozenset(position[k] for k in gating_kinds(lit, literals, gates or {}))
             if self.confirmed[i]
             else frozenset()
@@ -1049,7 +1049,7 @@ class _Schema:
         if not false:
             return (TIER_KNOWN, 2.0 / (1 + self.hypothesis.successes) - repeated), True
         if self._questions(false) > 3 or any(
-            self.confirmed[i] and self.kinds[i].isdisjoint(false) for i in false
+            self.confirmed[i] and self.gating[i].isdisjoint(false) for i in false
         ):
             return None
         return (TIER_TEST, -float(len(false)) - repeated), False
