@@ -56,8 +56,10 @@ def _translate_child(time_limit_s: int | None, memory_limit_bytes: int | None) -
         _limit(time_limit_s, memory_limit_bytes)
         sys.argv = ["translate", "domain.pddl", "problem.pddl", "--sas-file", "output.sas"]
         runpy.run_module("fast_downward.translate", run_name="__main__", alter_sys=True)
-    except SystemExit as exc:
+    except SystemExit as exc:  # as the interpreter ends on it: sys.exit("why") prints why
         code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        if exc.code is not None and not isinstance(exc.code, int):
+            print(exc.code, file=sys.stderr)
     except BaseException:  # an uncaught exception ends an interpreter with 1
         traceback.print_exc()
         code = 1
