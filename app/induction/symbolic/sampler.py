@@ -684,7 +684,11 @@ def _schemas(
         hypotheses = {name: replace(h, confirmed=()) for name, h in hypotheses.items()}
     gates: Gates = {}
     fluents = fluent_predicates(context.transitions)
-    if Capabilities.of(context.skeleton).disjunctive:
+    # Gates matter only to a confirmed unary literal (see gating_kinds), and finding them
+    # reads every state seen (20 ms a call after 600 household steps).
+    if Capabilities.of(context.skeleton).disjunctive and any(
+        lit.positive and len(lit.atom.args) == 1 for h in hypotheses.values() for lit in h.confirmed
+    ):
         gates = kind_gates(context.transitions, fluents)
     return {
         action.name: _Schema(
