@@ -175,8 +175,9 @@ def _run(
         (workdir / "problem.pddl").write_text(problem_text, encoding="utf-8")
         wall_timeout_s = timeout_s + WALL_CLOCK_GRACE_S
         ran, exit_code = _run_forked(
-            fd, workdir, search, timeout_s, memory_limit_mb, wall_timeout_s
-        )
+            fd, workdir, driver_options, component_options, timeout_s, memory_limit_mb,
+            wall_timeout_s,
+        )  # fmt: skip
         if not ran:
             exit_code = run_in_process_group(command, workdir, wall_timeout_s)
         elapsed = time.monotonic() - started
@@ -192,18 +193,20 @@ def _run(
 def _run_forked(
     fd: FastDownward,
     workdir: Path,
-    search: str,
+    driver_options: list[str],
+    component_options: list[str],
     timeout_s: float,
     memory_limit_mb: int | None,
     wall_timeout_s: float,
 ) -> tuple[bool, int | None]:
-    """The call through this process's translate server (see :mod:`app.planner.forked`):
-    whether it ran, and the driver's exit code (None on a wall-clock timeout). It does not
-    run for a portfolio, nor when the server is busy, unavailable or switched off."""
-    search = search.strip()
-    if not get_settings().planner_fork_server or search in portfolios():
+    """The call through this process's translate server (see :mod:`app.planner.forked`),
+    with the options of :func:`search_arguments`: whether it ran, and the driver's exit
+    code (None on a wall-clock timeout). It does not run for a portfolio, nor when the
+    server is busy, unavailable or switched off."""
+    alias = driver_options[1] if driver_options else None  # ["--alias", name]
+    if not get_settings().planner_fork_server or alias in portfolios():
         return False, None
-    alias, options = (search, None) if "(" not in search else (None, ["--search", search])
+    options = component_options or None
     try:
         return True, server_for(fd.root).try_run(
             workdir,
