@@ -16,11 +16,13 @@ from app.induction.symbolic.sampler import (
     _Failures,
     _initial_named,
     _local_to,
+    _path_to_novelty,
     _Schema,
     _schemas,
     _state_keys,
     _TrueLiterals,
     _undo_tries,
+    _unseen_state,
     explore,
     local_constants,
 )
@@ -310,6 +312,32 @@ def test_what_failed_twice_here_is_tried_when_the_known_actions_reach_nothing_ne
     )
     trajectory = explore(context, random.Random(0))
     assert trajectory.actions[0] == GroundAction("work", ("a",))
+
+
+def test_the_walk_to_a_new_state_takes_no_step_that_failed_in_a_state_like_this() -> None:
+    # The learned go says the shuttle can go from a to c, but it failed there once for a
+    # reason the learned go lacks: planning that same walk again would repeat the failure
+    # forever (ALFRED's goto with the fridge left open, 40 times over).
+    learned = parse_domain(
+        """
+        (define (domain shuttle)
+          (:requirements :strips)
+          (:predicates (at ?x) (link ?x ?y) (done ?x) (lit ?x))
+          (:action go :parameters (?from ?to)
+            :precondition (and (at ?from) (link ?from ?to))
+            :effect (and (not (at ?from)) (at ?to)))
+          (:action work :parameters (?x)))
+        """
+    )
+    start = shuttle_state("a") | {Atom("link", ("a", "c"))}
+    seen = {start, (start - {Atom("at", ("a",))}) | {Atom("at", ("b",))}}
+    objects = tuple(TypedName(n, ("object",)) for n in ("a", "b", "c"))
+    simulator = Simulator(learned, Problem("p", "shuttle", objects, start, Atom("done", ("a",))))
+    to_c = GroundAction("go", ("a", "c"))
+    new = _unseen_state(seen, start)
+    assert _path_to_novelty(simulator, start, new, frozenset({"go"})) == (to_c,)
+    failed_here = _Failures([Transition(to_c, Snapshot(start), Snapshot(start))])
+    assert _path_to_novelty(simulator, start, new, frozenset({"go"}), failed_here) == ()
 
 
 def test_a_one_letter_parameter_is_likely_of_the_class_named_from_its_letter() -> None:

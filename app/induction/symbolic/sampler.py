@@ -250,21 +250,25 @@ def _explore(
             walker = Simulator(learned, context.problem)
             path: tuple[GroundAction, ...] = ()
             why = "to the nearest state never seen"
+            # A step that failed in a state like this one is left out of the walk where
+            # failures are conclusive; under a partial view a success whose changes were
+            # hidden looks like a failure, so there the walk may take that step again.
+            avoid = failed_here if observed else None
             if situations is not None:
                 new_case: NewStep = lambda here, a, _: situations.is_new(here, a)  # noqa: E731
-                path = _path_to_novelty(walker, state, new_case, known)
+                path = _path_to_novelty(walker, state, new_case, known, avoid)
                 start = context.initial
                 if (
                     not path
                     and start is not None
                     and start != state
-                    and _path_to_novelty(walker, start, new_case, known)
+                    and _path_to_novelty(walker, start, new_case, known, avoid)
                 ):
                     # Nothing new within reach, but from the initial state there is (RTFM
                     # after the helmet that beats the dragon was swapped away): reset.
                     return Trajectory((), "explore", "a new case is within reach after a reset")
                 why = "to the nearest case never seen" if path else why
-            path = path or _path_to_novelty(walker, state, _unseen_state(seen, state), known)
+            path = path or _path_to_novelty(walker, state, _unseen_state(seen, state), known, avoid)
             if path:
                 return Trajectory(path, "explore", why)
             # What is known reaches no new state (within the search's limit), so what is
@@ -309,10 +313,10 @@ def _approach_untried(
     untried = [a for a in context.skeleton.actions if a.name not in known]
     if not known or not untried:
         return ()
-    can_add = addable(likely, known, state)
+    table = ObjectTable(context.skeleton, context.problem)
+    can_add = addable(likely, known, state, table)
     keys = _state_keys(state)
     clash = _never_together(context.transitions)
-    table = ObjectTable(context.skeleton, context.problem)
     options: list[tuple[float, str, GroundAction, frozenset[Atom]]] = []
     for action in untried:
         schema = schemas[action.name]
@@ -463,11 +467,17 @@ def _unseen_state(seen: set[frozenset[Atom]], start: frozenset[Atom]) -> NewStep
 
 
 def _path_to_novelty(
-    simulator: Simulator, start: frozenset[Atom], is_new: NewStep, known: frozenset[str]
+    simulator: Simulator,
+    start: frozenset[Atom],
+    is_new: NewStep,
+    known: frozenset[str],
+    failed_here: _Failures | None = None,
 ) -> tuple[GroundAction, ...]:
     """Breadth-first, by the actions seen to succeed as the believed domain has them: the
     shortest path whose last step ``is_new`` (state, action, the state it leads to); empty
-    when none is near enough."""
+    when none is near enough. A step that already failed in a state like the one it would
+    start from is not taken (ALFRED's goto with the fridge left open failed for a reason
+    the learned goto lacks, and the same walk was planned 40 times over)."""
     parents: dict[frozenset[Atom], tuple[frozenset[Atom], GroundAction] | None] = {start: None}
     frontier = [start]
     expanded = checked = 0
@@ -477,6 +487,8 @@ def _path_to_novelty(
             expanded += 1
             for action in simulator.applicable(state):
                 if action.name not in known:
+                    continue
+                if failed_here is not None and failed_here.ruled_out(state, action):
                     continue
                 checked += 1
                 if checked > NOVELTY_CHECK_LIMIT:
