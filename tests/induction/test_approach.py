@@ -14,7 +14,6 @@ from app.induction.symbolic.approach import addable, way_to
 from app.induction.symbolic.sampler import explore
 from app.induction.symbolic.semantics import propose_semantics
 from app.pddl.model import Atom, GroundAction, Problem, TypedName
-from app.pddl.objects import ObjectTable
 from app.pddl.parser import parse_domain
 from app.pddl.simulator import Simulator
 
@@ -142,36 +141,6 @@ def test_in_an_untyped_skeleton_static_one_place_preconditions_act_as_types() ->
     can_add = addable(UNTYPED, {"walk"}, state)
     assert can_add(("at", ("d", "q")))
     assert not can_add(("at", ("truck", "q")))  # no learned action moves what is no driver
-
-
-HOUSE = parse_domain(
-    """
-    (define (domain house)
-      (:requirements :strips :typing)
-      (:types agent place thing)
-      (:predicates (agent-at ?a - agent ?p - object))
-      (:action goto :parameters (?a - agent ?from ?to - place)
-        :precondition (agent-at ?a ?from)
-        :effect (and (not (agent-at ?a ?from)) (agent-at ?a ?to))))
-    """
-)
-
-
-def test_an_atom_counts_as_reachable_only_over_objects_of_the_adding_parameters_type() -> None:
-    # The predicate takes any object, but goto brings the agent only to places: the agent
-    # "at the fridge" is out of reach, and a way there is not worth a planner call.
-    objects = (
-        TypedName("me", ("agent",)),
-        TypedName("hall", ("place",)),
-        TypedName("kitchen", ("place",)),
-        TypedName("fridge", ("thing",)),
-    )
-    task = Problem("p", "house", objects, frozenset(), Atom("agent-at", ("me", "kitchen")))
-    state = frozenset({Atom("agent-at", ("me", "hall"))})
-    can_add = addable(HOUSE, {"goto"}, state, ObjectTable(HOUSE, task))
-    assert can_add(("agent-at", ("me", "kitchen")))
-    assert not can_add(("agent-at", ("me", "fridge")))
-    assert addable(HOUSE, {"goto"}, state)(("agent-at", ("me", "fridge")))  # no table: coarse
 
 
 def test_no_way_when_the_learned_actions_cannot_reach_the_facts() -> None:

@@ -18,7 +18,6 @@ from dataclasses import replace
 from app.induction.lifting import Literal
 from app.pddl.evaluation import conjuncts
 from app.pddl.model import (
-    OBJECT,
     Action,
     Add,
     And,
@@ -33,7 +32,6 @@ from app.pddl.model import (
     Problem,
     When,
 )
-from app.pddl.objects import ObjectTable
 from app.planner import plan
 
 APPROACH_TIMEOUT_S = 3.0  # planner time for one way there
@@ -44,26 +42,20 @@ Key = tuple[str, tuple[str, ...]]  # an atom as (predicate, arguments)
 
 
 def addable(
-    likely: Domain,
-    known: Collection[str],
-    state: frozenset[Atom],
-    table: ObjectTable | None = None,
+    likely: Domain, known: Collection[str], state: frozenset[Atom]
 ) -> Callable[[Key], bool]:
     """Whether some learned action could add an atom: one of its add effects has the atom's
-    predicate, and each object is of the parameter's declared type (``table``: the task's
-    objects) and meets the action's static one-place preconditions on that parameter (as
-    ``(driver ?d)``: in an untyped skeleton, the types). A coarse over-estimate, computed
-    in no time where a relaxed reachability analysis can ground millions of actions; the
-    planner is the judge of the rest. (Without the types, ALFRED's goto "could add" the
-    agent at the fridge, and the planner calls for ways there took the explorer's tries.)"""
+    predicate, and each object meets the action's static one-place preconditions on that
+    parameter (as ``(driver ?d)``: in an untyped skeleton, the types). A coarse
+    over-estimate, computed in no time where a relaxed reachability analysis can ground
+    millions of actions; the planner is the judge of the rest."""
     learned = learned_only(likely, known).actions
     changed = {
         atom.predicate for a in learned for atom in added_atoms(a.effect) + deleted_atoms(a.effect)
     }
-    patterns: dict[str, list[tuple[tuple[str | None, frozenset[str], frozenset[str]], ...]]] = {}
+    patterns: dict[str, list[tuple[tuple[str | None, frozenset[str]], ...]]] = {}
     for action in learned:
         params = {p.name for p in action.parameters}
-        declared = {p.name: frozenset(p.types) - {OBJECT} for p in action.parameters}
         tests: dict[str, set[str]] = {p: set() for p in params}
         for part in conjuncts(action.precondition):
             if not isinstance(part, Atom) or part.predicate in changed:
@@ -74,27 +66,18 @@ def addable(
             # An argument is a parameter (with its tests), a quantified variable, or a constant.
             patterns.setdefault(atom.predicate, []).append(
                 tuple(
-                    (None, frozenset(tests.get(a, ())), declared.get(a, frozenset()))
-                    if a.startswith("?")
-                    else (a, frozenset(), frozenset())
+                    (None, frozenset(tests.get(a, ()))) if a.startswith("?") else (a, frozenset())
                     for a in atom.args
                 )
             )
     true = {(a.predicate, a.args) for a in state}
 
-    def typed(obj: str, types: frozenset[str]) -> bool:
-        if not types or table is None or obj not in table.types:
-            return True
-        return not types.isdisjoint(table.types[obj])
-
     def can_add(key: Key) -> bool:
         predicate, args = key
         for pattern in patterns.get(predicate, ()):
             if len(pattern) == len(args) and all(
-                obj == const
-                if const is not None
-                else typed(obj, types) and all((t, (obj,)) in true for t in needs)
-                for obj, (const, needs, types) in zip(args, pattern, strict=True)
+                obj == const if const is not None else all((t, (obj,)) in true for t in needs)
+                for obj, (const, needs) in zip(args, pattern, strict=True)
             ):
                 return True
         return False

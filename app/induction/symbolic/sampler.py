@@ -313,10 +313,10 @@ def _approach_untried(
     untried = [a for a in context.skeleton.actions if a.name not in known]
     if not known or not untried:
         return ()
-    table = ObjectTable(context.skeleton, context.problem)
-    can_add = addable(likely, known, state, table)
+    can_add = addable(likely, known, state)
     keys = _state_keys(state)
     clash = _never_together(context.transitions)
+    table = ObjectTable(context.skeleton, context.problem)
     options: list[tuple[float, str, GroundAction, frozenset[Atom]]] = []
     for action in untried:
         schema = schemas[action.name]
