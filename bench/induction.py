@@ -6,6 +6,7 @@ Run by hand (not a test), e.g.
     .venv/bin/python bench/induction.py --mode masked --mask 0.2
     .venv/bin/python bench/induction.py --mode ablations --domains blocksworld,gripper
     .venv/bin/python bench/induction.py --mode full --seeds 3   # loop seeds 0, 1, 2
+    .venv/bin/python bench/induction.py --mode learn   # full, learning on past the goal
 
 A run's course is chaotic: one explorer choice changes every later state, so one seed can
 gain or lose a domain's goal by chance. ``--seeds N`` runs every job under N loop seeds
@@ -50,6 +51,7 @@ FIELDS = (
     "nr",
     "iterations",
     "wall_s",
+    "goal_nes",
 )
 
 
@@ -83,6 +85,7 @@ def run_one(job: Job) -> dict[str, Any]:
             "nr": 0,
             "iterations": 0,
             "wall_s": round(time.monotonic() - started, 1),
+            "goal_nes": None,
         }
     return {
         "domain": domain,
@@ -97,6 +100,7 @@ def run_one(job: Job) -> dict[str, Any]:
         "nr": summary["nr"],
         "iterations": summary["iterations"],
         "wall_s": round(summary["wall_s"], 1),
+        "goal_nes": summary["goal_nes"],
     }
 
 
@@ -111,6 +115,10 @@ def jobs(args: argparse.Namespace, domains: list[str]) -> list[Job]:
         }
         if args.mode == "full":
             out += [(d, "full", {}, base) for d in domains]
+        elif args.mode == "learn":
+            # The paper stops at the goal; this asks what the same budget learns in all.
+            learn = {**base, "explore_after_goal": True}
+            out += [(d, "learning past the goal", {}, learn) for d in domains]
         elif args.mode == "masked":
             options = {"observability": "masked", "mask_fraction": args.mask, "seed": seed}
             out += [(d, f"masked {args.mask:.0%}", options, base) for d in domains]
@@ -125,7 +133,11 @@ def table(rows: list[dict[str, Any]]) -> list[str]:
     lines = ["| " + " | ".join(FIELDS) + " |", "|" + "---|" * len(FIELDS)]
     for r in rows:
         cells = [
-            f"{r[f]:.3f}" if isinstance(r[f], float) and f != "wall_s" else str(r[f])
+            "-"
+            if r[f] is None
+            else f"{r[f]:.3f}"
+            if isinstance(r[f], float) and f != "wall_s"
+            else str(r[f])
             for f in FIELDS
         ]
         lines.append("| " + " | ".join(cells) + " |")
@@ -135,8 +147,8 @@ def table(rows: list[dict[str, Any]]) -> list[str]:
 def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
     """Per setting, over all its runs (every domain, every seed)."""
     lines = [
-        "| setting | runs | mean F1 | goal reached | mean NES | mean NR |",
-        "|---|---|---|---|---|---|",
+        "| setting | runs | mean F1 | goal reached | mean NES | mean NR | mean NES to the goal |",
+        "|---|---|---|---|---|---|---|",
     ]
     for setting in dict.fromkeys(r["setting"] for r in rows):
         group = [r for r in rows if r["setting"] == setting]
@@ -145,9 +157,15 @@ def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
             f"{sum(r['goal'] for r in group)}/{len(group)} "
             f"({sum(r['goal'] for r in group) / len(group):.0%}) | "
             f"{statistics.mean(r['nes'] for r in group):.1f} | "
-            f"{statistics.mean(r['nr'] for r in group):.2f} |"
+            f"{statistics.mean(r['nr'] for r in group):.2f} | {goal_nes_text(group)} |"
         )
     return lines
+
+
+def goal_nes_text(group: list[dict[str, Any]]) -> str:
+    """Mean NES when the goal was first reached, over the runs that reached it."""
+    reached = [r["goal_nes"] for r in group if r["goal_nes"] is not None]
+    return f"{statistics.mean(reached):.1f}" if reached else "-"
 
 
 def per_domain_lines(rows: list[dict[str, Any]]) -> list[str]:
@@ -169,7 +187,7 @@ def per_domain_lines(rows: list[dict[str, Any]]) -> list[str]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--mode", choices=("full", "masked", "ablations"), default="full")
+    parser.add_argument("--mode", choices=("full", "learn", "masked", "ablations"), default="full")
     parser.add_argument("--mask", type=float, default=0.2)
     parser.add_argument("--domains", default="", help="comma-separated; default: all")
     parser.add_argument("--wall", type=float, default=120.0, help="wall budget per run, s")
@@ -254,6 +272,12 @@ def recorded_rows(paths: list[Path], parser: argparse.ArgumentParser) -> list[di
                             "goal": raw["goal"] == "True",
                             **{f: float(raw[f]) for f in ("f1", "precision", "recall", "wall_s")},
                             **{f: int(raw[f]) for f in ("nes", "nr", "iterations")},
+                            # Rows from before the column: those runs stopped at the goal.
+                            "goal_nes": int(raw["goal_nes"])
+                            if raw.get("goal_nes")
+                            else int(raw["nes"])
+                            if raw["goal"] == "True"
+                            else None,
                         }
                     )
         except (OSError, KeyError, ValueError) as exc:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import subprocess
 import sys
 from pathlib import Path
@@ -35,7 +36,7 @@ def test_rows_of_two_sweeps_make_one_table_over_their_seeds(tmp_path: Path) -> N
     assert result.returncode == 0, result.stderr
     text = (tmp_path / "induction-full.md").read_text()
     assert "seeds 0-2" in text and "rows read from rows0.csv, rows1.csv" in text
-    assert "| full | 3 | 0.500 | 2/3 (67%) | 180.0 | 0.67 |" in text
+    assert "| full | 3 | 0.500 | 2/3 (67%) | 180.0 | 0.67 | 20.0 |" in text
     assert "| gripper | full | 3 | 2/3 | 0.500 (0.000-1.000) | 180.0 (10-500) |" in text
     rows = (tmp_path / "induction-full.csv").read_text().splitlines()
     assert [row.split(",")[2] for row in rows[1:]] == ["0", "1", "2"]
@@ -53,3 +54,20 @@ def test_a_file_that_is_not_such_a_csv_is_named(tmp_path: Path) -> None:
     assert result.returncode == 2
     assert "rows0.csv: not a CSV this benchmark wrote" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_learn_mode_learns_on_past_the_goal_and_records_when_it_was_reached(
+    tmp_path: Path,
+) -> None:
+    command = [sys.executable, str(ROOT / "bench" / "induction.py"), "--mode", "learn"]
+    options = ["--domains", "visitall", "--max-steps", "40", "--wall", "30", "--workers", "1"]
+    result = subprocess.run(
+        [*command, *options, "--out", str(tmp_path)], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 0, result.stderr
+    with open(tmp_path / "induction-learn.csv", newline="") as handle:
+        (values,) = list(csv.DictReader(handle))
+    assert values["setting"] == "learning past the goal"
+    assert values["goal"] == "True" and values["status"] == "succeeded"
+    # The goal came first, then the run went on to the step budget.
+    assert int(values["goal_nes"]) < int(values["nes"]) == 40
