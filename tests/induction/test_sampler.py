@@ -11,6 +11,7 @@ from app.induction.modules import SamplingContext
 from app.induction.symbolic.approach import way_to_test
 from app.induction.symbolic.sampler import (
     RETRIES_UNDER_MASK,
+    SIGNATURE_PRIOR,
     _approach_test,
     _compile,
     _Failures,
@@ -19,6 +20,7 @@ from app.induction.symbolic.sampler import (
     _path_to_novelty,
     _Schema,
     _schemas,
+    _signature_named,
     _state_keys,
     _TrueLiterals,
     _undo_tries,
@@ -698,3 +700,31 @@ def test_a_test_counts_the_kind_literals_of_one_object_as_one_question() -> None
         for p in kinds
     ]
     assert test_of_the_knife(history + painted) is None  # four questions: too many
+
+
+def test_a_relation_over_parameters_named_as_the_predicate_names_its_places_is_likely() -> None:
+    nomystery = parse_domain(
+        """
+        (define (domain nomystery)
+          (:requirements :strips)
+          (:predicates (vehicle ?x) (location ?x) (at ?v ?n) (connected ?n1 ?n2)
+                       (fuel ?n ?a) (fuel-predecessor ?i ?j) (on ?x ?y))
+          (:action drive :parameters (?v ?n1 ?n2 ?l1 ?l2))
+          (:action stack :parameters (?x ?y)))
+        """
+    )
+    drive = nomystery.action("drive")
+    named = {str(lit.formula()) for lit in _signature_named(nomystery, drive)}
+    # ?n1 is named as at's ?n, digits aside; fuel's ?a names no parameter of drive.
+    assert named == {
+        "(at ?v ?n1)",
+        "(at ?v ?n2)",
+        "(connected ?n1 ?n2)",
+        "(connected ?n2 ?n1)",
+    }
+    # ?x ?y say nothing of what an object is.
+    assert _signature_named(nomystery, nomystery.action("stack")) == frozenset()
+    # The untried action's prior: such a relation is likelier than the same atom otherwise.
+    schema = _Schema(nomystery, drive, None, [], frozenset())
+    prior = {str(lit.formula()): p for lit, p in zip(schema.literals, schema.prior, strict=True)}
+    assert prior["(at ?v ?n1)"] == SIGNATURE_PRIOR > 4 * prior["(at ?n1 ?v)"]

@@ -839,12 +839,15 @@ class _Schema:
         # literal is a precondition with a small chance, more when the predicate is named
         # like its parameter; every failure says one of the literals false then was one.
         initials = _initial_named(domain, action)
+        signed = _signature_named(domain, action)
         capabilities = named_capabilities(domain, action)
         prior = [
             NAMED_PRIOR
             if lit in siblings or lit in capabilities
             else INITIAL_PRIOR
             if lit in initials
+            else SIGNATURE_PRIOR
+            if lit in signed
             else _prior(lit, len(literals), len(action.parameters), action)
             for lit in literals
         ]
@@ -1231,6 +1234,34 @@ def _consumed(effects: Sequence[Effect]) -> tuple[frozenset[Atom], frozenset[str
     added = {e.atom for e in leaves if isinstance(e, Add)}
     moved = {a.predicate for a in deleted} & {a.predicate for a in added - deleted}
     return frozenset(deleted), frozenset(moved)
+
+
+SIGNATURE_PRIOR = 0.5  # a relation over parameters named as the predicate names its own
+# Names that say nothing of what an object is (blocksworld's (on ?x ?y) over ?x ?y).
+PLACEHOLDER_NAMES = frozenset({"x", "y", "z", "w", "o", "obj", "object", "a", "b", "i", "j"})
+
+
+def _signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
+    """In an untyped skeleton, a relation whose every argument is named as the predicate
+    names that place, digits aside: ``(at ?v ?n1)`` in nomystery's drive, where the
+    skeleton declares ``(at ?v ?n)``. Authors name the places of a predicate and the
+    parameters of an action by one convention, so an LLM reads this as the fact the
+    action is about (on the benchmark domains two such relations in three are
+    preconditions, against one literal in nine)."""
+    if not is_untyped(domain):
+        return frozenset()  # declared types say more than names
+    declared = {p.name: [_stem(q.name) for q in p.parameters] for p in domain.predicates}
+    params = {p.name for p in action.parameters}
+    out = set()
+    for literal in candidate_literals(domain, action, negative=False, equality=False):
+        atom = literal.atom
+        names = declared.get(atom.predicate, [])
+        if len(atom.args) >= 2 and all(
+            arg in params and _stem(arg) == name and name not in PLACEHOLDER_NAMES
+            for arg, name in zip(atom.args, names, strict=True)
+        ):
+            out.add(literal)
+    return frozenset(out)
 
 
 def _action_named(literal: Literal, action: Action) -> bool:
