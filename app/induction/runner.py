@@ -14,7 +14,7 @@ from app.envs.base import Environment
 from app.induction.backends import Examples, build_world
 from app.induction.loop import Record, World, believed_domain, proposal_of, run, start
 from app.induction.state import LoopConfig, LoopState, Status
-from app.induction.symbolic.semantics import never_seen_false
+from app.induction.symbolic.semantics import never_seen_false, one_object_parameters
 from app.llm.calls import totals
 from app.llm.client import LLMConfig
 from app.metrics import F1Report, f1_score
@@ -30,6 +30,7 @@ class InductionResult:
     plan: tuple[GroundAction, ...]  # the actions that took the initial state to the goal
     f1: F1Report | None  # against the ground truth, where the environment has one
     never_seen_false: dict[str, list[str]]  # preconditions no observation could rule out
+    one_object: dict[str, list[list[str]]] = field(default_factory=dict)  # never told apart
     llm: dict[str, Any] = field(default_factory=lambda: totals(()))  # calls, tokens, latency
     measures: dict[str, float] = field(default_factory=dict)  # the environment's own (GC ...)
 
@@ -58,6 +59,7 @@ class InductionResult:
             "message": s.message,
             "goal_source": s.goal.source if s.goal else None,
             "never_seen_false": self.never_seen_false,
+            "one_object_parameters": self.one_object,
             "measures": self.measures,
         }
 
@@ -93,6 +95,7 @@ def summarise(state: LoopState, world: World, env: Environment) -> InductionResu
         )
         if started
         else {},
+        one_object=one_object_parameters(world.skeleton, state.transitions),
         llm=totals(world.caller.calls if world.caller else ()),
         measures=env.measures(),
     )

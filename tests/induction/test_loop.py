@@ -51,6 +51,18 @@ def test_blocksworld_is_learned_exactly_and_the_goal_reached() -> None:
     assert summary["nes"] == env.steps_taken
 
 
+def test_the_summary_names_parameters_no_success_told_apart() -> None:
+    # tpp's p01 has two levels for load's four level parameters: every load binds ?l1 and
+    # ?l3 to one level, ?l2 and ?l4 to the other, so each literal is learned twice.
+    tpp = BENCHMARKS / "tpp"
+    env = PddlEnvironment.from_text(
+        (tpp / "domain.pddl").read_text(), (tpp / "p01.pddl").read_text()
+    )
+    summary = induce(env, LoopConfig(seed=0, max_steps=300)).summary()
+    assert summary["goal_reached"]
+    assert summary["one_object_parameters"]["load"] == [["?l1", "?l3"], ["?l2", "?l4"]]
+
+
 def test_same_seed_same_result() -> None:
     first = induce(blocks_env(), LoopConfig(seed=3)).summary()
     second = induce(blocks_env(), LoopConfig(seed=3)).summary()

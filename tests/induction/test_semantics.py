@@ -5,7 +5,11 @@ from __future__ import annotations
 import pytest
 
 from app.induction.evidence import Snapshot, Transition
-from app.induction.symbolic.semantics import Capabilities, propose_semantics
+from app.induction.symbolic.semantics import (
+    Capabilities,
+    one_object_parameters,
+    propose_semantics,
+)
 from app.pddl.model import (
     Add,
     And,
@@ -336,3 +340,26 @@ def test_a_hypothesis_is_learned_again_only_when_its_inputs_change(
     assert calls == [1, 2, 1]
     assert two == learn(DOMAIN, action, [first, second], OBJECTS, caps, frozenset())
     assert two.precondition != once.precondition  # (r ?x) ruled out by the second
+
+
+def test_parameters_that_named_one_object_in_every_success_are_reported() -> None:
+    # Boarding at floor n0 with the load n0: nothing told ?f from ?n1 until a board at
+    # floor n2 with the load still n0. A failure tells nothing of it.
+    lift = parse_domain(
+        """
+        (define (domain lift)
+          (:requirements :strips)
+          (:predicates (at ?f) (load ?n) (inside ?p))
+          (:action board :parameters (?p ?f ?n1))
+          (:action stop :parameters (?f)))
+        """
+    )
+
+    def board(p: str, f: str, n1: str, worked: bool = True) -> Transition:
+        before = Snapshot(frozenset({Atom("at", (f,)), Atom("load", (n1,))}))
+        after = before.true_atoms | ({Atom("inside", (p,))} if worked else set())
+        return Transition(GroundAction("board", (p, f, n1)), before, Snapshot(after))
+
+    first = [board("p1", "n0", "n0"), board("p2", "n2", "n2", worked=False)]
+    assert one_object_parameters(lift, first) == {"board": [["?f", "?n1"]]}
+    assert one_object_parameters(lift, [*first, board("p2", "n2", "n0")]) == {}

@@ -432,6 +432,31 @@ def never_seen_false(
     return out
 
 
+def one_object_parameters(
+    skeleton: Domain, transitions: Sequence[Transition]
+) -> dict[str, list[list[str]]]:
+    """Per action seen to succeed, the pairs of its parameters that named one object in
+    every success. Nothing seen told such a pair apart, so each literal learned over one
+    is learned again over the other (tpp's four levels over two, elevators' floor and
+    count both n0 at the one board seen): reported, not hidden."""
+    worked: dict[str, list[GroundAction]] = {}
+    for t in transitions:
+        if t.succeeded:
+            worked.setdefault(t.action.name, []).append(t.action)
+    out: dict[str, list[list[str]]] = {}
+    for name, grounds in worked.items():
+        params = [p.name for p in skeleton.action(name).parameters]
+        pairs = [
+            [params[i], params[j]]
+            for i in range(len(params))
+            for j in range(i + 1, len(params))
+            if all(g.args[i] == g.args[j] for g in grounds)
+        ]
+        if pairs:
+            out[name] = pairs
+    return out
+
+
 # --------------------------------------------------------------------------- effects
 
 
