@@ -179,6 +179,13 @@ def test_run_progress_without_json() -> None:
     assert "iteration" in run.stdout and "NES" in run.stdout and "F1 1.000" in run.stdout
 
 
+def test_run_says_what_the_data_could_not_decide() -> None:
+    tpp = BENCHMARKS / "tpp"
+    run = psalmv("run", "--domain", tpp / "domain.pddl", "--problem", tpp / "p01.pddl")
+    assert run.returncode == 0, run.stderr
+    assert "one object in every success of load: ?l1 = ?l3, ?l2 = ?l4" in run.stdout
+
+
 def test_run_bad_inputs_are_clear_errors(tmp_path: Path) -> None:
     run = psalmv("run", "--env", "nowhere")
     assert run.returncode == 2 and "nowhere" in run.stderr and "pddl" in run.stderr

@@ -127,3 +127,9 @@ def _final(echo: Callable[[str], None], result: InductionResult, summary: dict[s
         + f"; {summary['wall_s']:.1f} s"
     )
     echo(f"goal: {summary['goal_source']}")
+    # What the data could not decide, so that a reader of the domain knows what to doubt.
+    for name, literals in summary["never_seen_false"].items():
+        echo(f"never seen false before {name}: {', '.join(literals)}")
+    for name, pairs in summary["one_object_parameters"].items():
+        same = ", ".join(" = ".join(pair) for pair in pairs)
+        echo(f"one object in every success of {name}: {same}")
