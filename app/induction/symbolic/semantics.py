@@ -439,13 +439,15 @@ def one_object_parameters(
     every success. Nothing seen told such a pair apart, so each literal learned over one
     is learned again over the other (tpp's four levels over two, elevators' floor and
     count both n0 at the one board seen): reported, not hidden."""
+    signatures = {a.name: [p.name for p in a.parameters] for a in skeleton.actions}
     worked: dict[str, list[GroundAction]] = {}
     for t in transitions:
-        if t.succeeded:
+        params = signatures.get(t.action.name)
+        if t.succeeded and params is not None and len(t.action.args) == len(params):
             worked.setdefault(t.action.name, []).append(t.action)
     out: dict[str, list[list[str]]] = {}
     for name, grounds in worked.items():
-        params = [p.name for p in skeleton.action(name).parameters]
+        params = signatures[name]
         pairs = [
             [params[i], params[j]]
             for i in range(len(params))
