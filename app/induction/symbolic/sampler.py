@@ -1246,7 +1246,7 @@ def _signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
     names that place, digits aside: ``(at ?v ?n1)`` in nomystery's drive, where the
     skeleton declares ``(at ?v ?n)``. Authors name the places of a predicate and the
     parameters of an action by one convention, so an LLM reads this as the fact the
-    action is about (on the benchmark domains two such relations in three are
+    action is about (on the untyped benchmark domains two such relations in three are
     preconditions, against one literal in nine)."""
     if not is_untyped(domain):
         return frozenset()  # declared types say more than names
