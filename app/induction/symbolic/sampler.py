@@ -1255,7 +1255,7 @@ def _signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
     out = set()
     for literal in candidate_literals(domain, action, negative=False, equality=False):
         atom = literal.atom
-        names = declared.get(atom.predicate, [])
+        names = declared[atom.predicate]  # candidates come from the declared predicates
         if len(atom.args) >= 2 and all(
             arg in params and _stem(arg) == name and name not in PLACEHOLDER_NAMES
             for arg, name in zip(atom.args, names, strict=True)
