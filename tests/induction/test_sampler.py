@@ -9,6 +9,7 @@ from app.induction.evidence import Snapshot, Transition
 from app.induction.lifting import Literal, binding, candidate_literals, literal_value
 from app.induction.modules import SamplingContext
 from app.induction.symbolic.approach import way_to_test
+from app.induction.symbolic.places import signature_named
 from app.induction.symbolic.sampler import (
     RETRIES_UNDER_MASK,
     SIGNATURE_PRIOR,
@@ -20,7 +21,6 @@ from app.induction.symbolic.sampler import (
     _path_to_novelty,
     _Schema,
     _schemas,
-    _signature_named,
     _state_keys,
     _TrueLiterals,
     _undo_tries,
@@ -714,7 +714,7 @@ def test_a_relation_over_parameters_named_as_the_predicate_names_its_places_is_l
         """
     )
     drive = nomystery.action("drive")
-    named = {str(lit.formula()) for lit in _signature_named(nomystery, drive)}
+    named = {str(lit.formula()) for lit in signature_named(nomystery, drive)}
     # ?n1 is named as at's ?n, digits aside; fuel's ?a names no parameter of drive.
     assert named == {
         "(at ?v ?n1)",
@@ -723,7 +723,7 @@ def test_a_relation_over_parameters_named_as_the_predicate_names_its_places_is_l
         "(connected ?n2 ?n1)",
     }
     # ?x ?y say nothing of what an object is.
-    assert _signature_named(nomystery, nomystery.action("stack")) == frozenset()
+    assert signature_named(nomystery, nomystery.action("stack")) == frozenset()
     # The untried action's prior: such a relation is likelier than the same atom otherwise.
     schema = _Schema(nomystery, drive, None, [], frozenset())
     prior = {str(lit.formula()): p for lit, p in zip(schema.literals, schema.prior, strict=True)}

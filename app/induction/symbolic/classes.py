@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 from app.induction.evidence import Transition
@@ -67,37 +67,63 @@ def class_marginals(
     classes: ObjectClasses,
     failures: Sequence[Transition],
     doubtful: Sequence[Transition] = (),
+    named: Mapping[int, dict[str, float]] | None = None,
+    tied: Sequence[Sequence[int]] = (),
+    rest_held: Callable[[Transition], float] | None = None,
 ) -> list[dict[str, float]]:
     """For each parameter, the chance that its test is each class (or ``NO_CLASS``), given
     the action's failures: a failure says that not all tests held with the rest, so each
     class its objects had loses by the chance the rest held (the other parameters' tests
     and the other literals). A ``doubtful`` failure, which may have been a success that
     showed nothing, counts for less. Every class (and none) starts alike: this is for
-    parameters whose names say nothing."""
+    parameters whose names say nothing. ``named``: the marginals of the parameters (by
+    position) whose names say their class, held as they are: a failure whose named
+    classes held says more of the others'. ``tied``: groups of parameters of one class
+    (nomystery's ?l1 and ?l2), read as one."""
     options = (*sorted(classes.names), NO_CLASS)
-    params = [p.name for p in action.parameters]
+    named = named or {}
+    grouped = {i for group in tied for i in group}
+    variables = [list(g) for g in tied] + [
+        [i] for i in range(len(action.parameters)) if i not in grouped
+    ]
+    rest_of = rest_held or (lambda _: REST_HELD)
     signatures = Counter(
-        (tuple(classes.of.get(a, frozenset()) for a in f.action.args), weight)
+        (tuple(classes.of.get(a, frozenset()) for a in f.action.args), weight * rest_of(f))
         for group, weight in ((failures, 1.0), (doubtful, DOUBTFUL))
         for f in group
     )
-    marginals = [{c: 1 / len(options) for c in options} for _ in params]
+    uniform = {c: 1 / len(options) for c in options}
+    marginals = [named.get(v[0]) or uniform for v in variables]
     for _ in range(SWEEPS if signatures else 0):
+        shared = {
+            sig: [frozenset.intersection(*(sig[i] for i in v)) for v in variables]
+            for sig, _ in signatures
+        }
         held = {
-            sig: [m[NO_CLASS] + sum(m[c] for c in sig[j]) for j, m in enumerate(marginals)]
+            sig: [
+                m[NO_CLASS] + sum(m.get(c, 0.0) for c in common)
+                for m, common in zip(marginals, shared[sig], strict=True)
+            ]
             for sig, _ in signatures
         }
         updated = []
-        for i in range(len(params)):
+        for k, v in enumerate(variables):
+            if v[0] in named:
+                updated.append(marginals[k])
+                continue
             log_weights = dict.fromkeys(options, 0.0)
             for (sig, weight), count in signatures.items():
-                rest = REST_HELD * math.prod(h for j, h in enumerate(held[sig]) if j != i)
+                rest = math.prod(h for j, h in enumerate(held[sig]) if j != k)
                 loss = count * math.log1p(-weight * rest)
-                for c in (*sig[i], NO_CLASS):
+                for c in (*shared[sig][k], NO_CLASS):
                     log_weights[c] += loss
             updated.append(_normalised(log_weights))
         marginals = updated
-    return marginals
+    out: list[dict[str, float]] = [{} for _ in action.parameters]
+    for v, m in zip(variables, marginals, strict=True):
+        for i in v:
+            out[i] = m
+    return out
 
 
 def _normalised(log_weights: Mapping[str, float]) -> dict[str, float]:

@@ -25,7 +25,7 @@ from typing import Generic, TypeVar
 
 from app.belief import to_domain
 from app.induction.evidence import Transition, may_be_silent_success
-from app.induction.lifting import Literal, candidate_literals, false_before
+from app.induction.lifting import Literal, binding, candidate_literals, false_before, literal_value
 from app.induction.modules import PlannerTally, SamplingContext, Trajectory
 from app.induction.symbolic.approach import (
     addable,
@@ -39,6 +39,8 @@ from app.induction.symbolic.approach import (
 from app.induction.symbolic.classes import (
     MAX_CLASS_PRIOR,
     MIN_CLASS_PRIOR,
+    NO_CLASS,
+    REST_HELD,
     ObjectClasses,
     class_marginals,
     is_untyped,
@@ -52,6 +54,13 @@ from app.induction.symbolic.optimism import (
     gating_kinds,
     kind_gates,
     plan_optimistically,
+)
+from app.induction.symbolic.places import (
+    KindModel,
+    place_classes,
+    signature_named,
+    stem,
+    twins,
 )
 from app.induction.symbolic.semantics import ActionHypothesis, Capabilities
 from app.induction.symbolic.situation import SeenSituations
@@ -714,6 +723,9 @@ def _schemas(
             goal,
             gates,
             fluents,
+            place_classes(context.skeleton, action, context.problem.init, classes)
+            if classes is not None
+            else {},
         )
         for action in context.skeleton.actions
     }
@@ -729,7 +741,11 @@ def _candidates(
     """The sampled groundings of the action, and those the beam builds as most satisfied."""
     candidates = list(groundings.get(action.name, ()))
     sampled = set(candidates)
-    return candidates + [g for g in schema.beam(action, table, keys) if g not in sampled]
+    built = schema.beam(action, table, keys)
+    if schema.kinds is not None:
+        for allowed in schema.kinds.object_sets(action, table):
+            built += schema.beam(action, table, keys, allowed=allowed)
+    return candidates + [g for g in dict.fromkeys(built) if g not in sampled]
 
 
 def _best_action(
@@ -800,9 +816,11 @@ class _Schema:
         goal: frozenset[_Key] = frozenset(),
         gates: Gates | None = None,
         fluents: frozenset[str] | None = None,
+        placed: Mapping[str, str] | None = None,
     ) -> None:
         self.hypothesis = hypothesis
         self.recent = recent
+        self.kinds: KindModel | None = None  # where the places named classes (places.py)
         # What the names say the action makes, where the goal asks for it (see names.py).
         self.goal = goal
         self.goal_slots = [
@@ -838,8 +856,23 @@ class _Schema:
         # The prior of an action never seen to succeed (see ``score``): each candidate
         # literal is a precondition with a small chance, more when the predicate is named
         # like its parameter; every failure says one of the literals false then was one.
-        initials = _initial_named(domain, action)
-        signed = _signature_named(domain, action)
+        # A parameter's class as the places named like it say (places.py), else as its
+        # initial does, unless the places gave that class to a parameter named otherwise:
+        # nomystery's drive takes locations as ?n1 and ?n2, so its ?l1 is no location.
+        placed = {
+            param: c
+            for param, c in (placed or {}).items()
+            if classes is None
+            or not any(_name_prior(Literal(Atom(u, (param,)))) for u in classes.names)
+        }
+        claimed = {(c, stem(param)) for param, c in placed.items()}
+        initials = frozenset(
+            lit
+            for lit in _initial_named(domain, action)
+            if lit.atom.args[0] not in placed
+            and not any(c == lit.atom.predicate and s != stem(lit.atom.args[0]) for c, s in claimed)
+        ) | {Literal(Atom(c, (param,))) for param, c in placed.items()}
+        signed = signature_named(domain, action)
         capabilities = named_capabilities(domain, action)
         prior = [
             NAMED_PRIOR
@@ -852,19 +885,56 @@ class _Schema:
             for lit in literals
         ]
         if classes is not None and not self.known:
+            # Untyped: the class tests are one per parameter, not independent literals
+            # (depots' ?x ?y ?z ?p). Where a parameter's name says its class, the name is
+            # the better prior and stays it; the others' classes are read from failures.
             tests = [i for i, lit in enumerate(literals) if _is_class_test(lit, classes, index)]
-            if not any(
-                literals[i] in initials or literals[i] in siblings or _name_prior(literals[i])
-                for i in tests
-            ):
-                # Untyped, and no parameter's name says its class (depots' ?x ?y ?z ?p):
-                # the class tests are one per parameter, not independent literals. Where
-                # names speak, they are the better prior, and they stay it.
-                marginals = class_marginals(action, classes, certain, doubtful)
-                for i in tests:
-                    atom = literals[i].atom
-                    chance = marginals[index[atom.args[0]]][atom.predicate]
+            named: dict[int, dict[str, float]] = {}
+            for i in tests:
+                lit = literals[i]
+                if lit in initials or lit in siblings or _name_prior(lit):
+                    named[index[lit.atom.args[0]]] = {
+                        lit.atom.predicate: prior[i],
+                        NO_CLASS: 1 - prior[i],
+                    }
+            # Where the places named some parameters' classes, the others' classes are
+            # read from failures too (nomystery's ?l1 ?l2); where only names spoke, the
+            # other tests stay independent literals (grid and driverlog learn slower
+            # otherwise, see bench/results/).
+            spoke = bool(placed) and PER_PARAMETER
+            likely = [
+                (lit, p)
+                for i, (lit, p) in enumerate(zip(literals, prior, strict=True))
+                if p >= SIGNATURE_PRIOR and i not in tests
+            ]
+
+            def rest_held(failure: Transition) -> float:
+                """A likely relation false at the failure explains it without the classes."""
+                where = binding(action, failure.action)
+                return REST_HELD * math.prod(
+                    1 - p
+                    for lit, p in likely
+                    if literal_value(lit, where, failure.before.true_atoms, frozenset()) is False
+                )
+
+            marginals = class_marginals(
+                action,
+                classes,
+                certain,
+                doubtful,
+                named,
+                twins(action) if spoke else (),
+                rest_held if spoke else None,
+            )
+            for i in tests if spoke or not named else ():
+                slot = index[literals[i].atom.args[0]]
+                if slot not in named:
+                    chance = marginals[slot][literals[i].atom.predicate]
                     prior[i] = min(MAX_CLASS_PRIOR, max(MIN_CLASS_PRIOR, chance))
+            if spoke:
+                self.kinds = KindModel(
+                    classes, [named.get(i) or m for i, m in enumerate(marginals)], twins(action)
+                )
         self.prior = prior
         self.absent = [math.log1p(-p) for p in prior]
         position = {lit: i for i, lit in enumerate(literals)}
@@ -987,7 +1057,12 @@ class _Schema:
         return logp - APPROACH_COST * len(goal) - repeated, atoms
 
     def beam(
-        self, action: Action, table: ObjectTable, keys: set[_Key], width: int = BEAM_WIDTH
+        self,
+        action: Action,
+        table: ObjectTable,
+        keys: set[_Key],
+        width: int = BEAM_WIDTH,
+        allowed: Sequence[Collection[str]] | None = None,
     ) -> list[GroundAction]:
         """The groundings whose literals look most satisfied, built one parameter at a time
         (a literal counts once all its parameters are bound): random sampling rarely hits
@@ -999,7 +1074,7 @@ class _Schema:
             grown: list[tuple[float, tuple[str, ...]]] = []
             for score, partial in beams:
                 for obj in table.of_types(param.types):
-                    if obj in partial:
+                    if obj in partial or (allowed is not None and obj not in allowed[position]):
                         continue
                     args = (*partial, obj)
                     gain = 0.0
@@ -1126,17 +1201,13 @@ def _prior(
 NAME_BONUS = 4.0
 
 
-def _stem(name: str) -> str:
-    return "".join(ch for ch in name.lower() if ch.isalpha())
-
-
 def _name_prior(literal: Literal) -> float:
     """The skeleton's parameter names carry meaning (``?truck``, ``?loc``), as they do for an
     LLM: a unary atom whose predicate is named like its parameter (``(truck ?truck)``,
     ``(location ?loc)``) is likely the parameter's type test, so likely a precondition."""
     if not literal.positive or len(literal.atom.args) != 1:
         return 0.0
-    param, predicate = _stem(literal.atom.args[0]), _stem(literal.atom.predicate)
+    param, predicate = stem(literal.atom.args[0]), stem(literal.atom.predicate)
     if len(param) < 3 or len(predicate) < 3:
         return 0.0
     return NAME_BONUS if predicate.startswith(param) or param.startswith(predicate) else 0.0
@@ -1216,14 +1287,14 @@ def _alike_parameters(other: Action, action: Action) -> dict[str, str] | None:
     name and type, in another order; None when the signatures differ."""
     if tuple(p.types for p in other.parameters) == tuple(p.types for p in action.parameters):
         pairs = zip(other.parameters, action.parameters, strict=True)
-        return {p.name: q.name for p, q in pairs if _stem(p.name) == _stem(q.name)}
-    signature = sorted((_stem(p.name), p.types) for p in action.parameters)
-    if sorted((_stem(p.name), p.types) for p in other.parameters) != signature:
+        return {p.name: q.name for p, q in pairs if stem(p.name) == stem(q.name)}
+    signature = sorted((stem(p.name), p.types) for p in action.parameters)
+    if sorted((stem(p.name), p.types) for p in other.parameters) != signature:
         return None
     if len({name for name, _ in signature}) != len(signature):
         return None  # two parameters named alike: which is which is not clear
-    by_name = {_stem(q.name): q.name for q in action.parameters}
-    return {p.name: by_name[_stem(p.name)] for p in other.parameters}
+    by_name = {stem(q.name): q.name for q in action.parameters}
+    return {p.name: by_name[stem(p.name)] for p in other.parameters}
 
 
 def _consumed(effects: Sequence[Effect]) -> tuple[frozenset[Atom], frozenset[str]]:
@@ -1236,32 +1307,8 @@ def _consumed(effects: Sequence[Effect]) -> tuple[frozenset[Atom], frozenset[str
     return frozenset(deleted), frozenset(moved)
 
 
+PER_PARAMETER = True
 SIGNATURE_PRIOR = 0.5  # a relation over parameters named as the predicate names its own
-# Names that say nothing of what an object is (blocksworld's (on ?x ?y) over ?x ?y).
-PLACEHOLDER_NAMES = frozenset({"x", "y", "z", "w", "o", "obj", "object", "a", "b", "i", "j"})
-
-
-def _signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
-    """In an untyped skeleton, a relation whose every argument is named as the predicate
-    names that place, digits aside: ``(at ?v ?n1)`` in nomystery's drive, where the
-    skeleton declares ``(at ?v ?n)``. Authors name the places of a predicate and the
-    parameters of an action by one convention, so an LLM reads this as the fact the
-    action is about (on the untyped benchmark domains two such relations in three are
-    preconditions, against one literal in nine)."""
-    if not is_untyped(domain):
-        return frozenset()  # declared types say more than names
-    declared = {p.name: [_stem(q.name) for q in p.parameters] for p in domain.predicates}
-    params = {p.name for p in action.parameters}
-    out = set()
-    for literal in candidate_literals(domain, action, negative=False, equality=False):
-        atom = literal.atom
-        names = declared[atom.predicate]  # candidates come from the declared predicates
-        if len(atom.args) >= 2 and all(
-            arg in params and _stem(arg) == name and name not in PLACEHOLDER_NAMES
-            for arg, name in zip(atom.args, names, strict=True)
-        ):
-            out.add(literal)
-    return frozenset(out)
 
 
 def _action_named(literal: Literal, action: Action) -> bool:
@@ -1274,8 +1321,8 @@ def _action_named(literal: Literal, action: Action) -> bool:
         and not literal.equality
         and len(params) >= 2
         and literal.atom.args == params
-        and len(_stem(action.name)) >= 2
-        and _stem(literal.atom.predicate) == _stem(action.name)
+        and len(stem(action.name)) >= 2
+        and stem(literal.atom.predicate) == stem(action.name)
     )
 
 

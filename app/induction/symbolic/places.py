@@ -1,0 +1,151 @@
+"""What kind of object a parameter takes, read from the predicates' own place names.
+
+An untyped skeleton still names things by one convention: nomystery declares
+``(at ?v ?n)``, ``(fuel ?n ?a)`` and ``(capacity ?v ?s)``, and its actions take ``?v``,
+``?n1``, ``?n2`` and ``?s1``. The objects found in a place named ``?n`` in the observed
+state are all locations, so a parameter named ``?n1`` likely takes a location, and the
+action likely tests ``(location ?n1)``. This is how a reader of the skeleton knows what a
+parameter is without types; without it the explorer of a five-parameter action meets
+millions of groundings, a handful of which work.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterable, Mapping, Sequence
+
+from app.induction.lifting import Literal, candidate_literals
+from app.induction.symbolic.classes import NO_CLASS, ObjectClasses, is_untyped
+from app.pddl.grounding import ObjectTable
+from app.pddl.model import Action, Atom, Domain
+
+# Names that say nothing of what an object is (blocksworld's (on ?x ?y) over ?x ?y).
+PLACEHOLDER_NAMES = frozenset({"x", "y", "z", "w", "o", "obj", "object", "a", "b", "i", "j"})
+
+
+def stem(name: str) -> str:
+    """A name's letters, lower case: ``?n1`` and ``?n`` are one name."""
+    return "".join(ch for ch in name.lower() if ch.isalpha())
+
+
+def place_name(name: str) -> str | None:
+    """A parameter's or a place's name as the convention reads it; None for a placeholder
+    (``?x``, ``?obj1``), which says nothing."""
+    s = stem(name)
+    return None if not s or s in PLACEHOLDER_NAMES else s
+
+
+def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
+    """In an untyped skeleton, a relation whose every argument is named as the predicate
+    names that place: ``(at ?v ?n1)`` in nomystery's drive, where the skeleton declares
+    ``(at ?v ?n)``. A reader takes it for the fact the action is about (on the untyped
+    benchmark domains two such relations in three are preconditions, against one literal
+    in nine)."""
+    if not is_untyped(domain):
+        return frozenset()  # declared types say more than names
+    declared = {p.name: [place_name(q.name) for q in p.parameters] for p in domain.predicates}
+    params = {p.name for p in action.parameters}
+    out = set()
+    for literal in candidate_literals(domain, action, negative=False, equality=False):
+        atom = literal.atom
+        names = declared[atom.predicate]  # candidates come from the declared predicates
+        if len(atom.args) >= 2 and all(
+            arg in params and name is not None and stem(arg) == name
+            for arg, name in zip(atom.args, names, strict=True)
+        ):
+            out.add(literal)
+    return frozenset(out)
+
+
+def place_classes(
+    domain: Domain, action: Action, state: Iterable[Atom], classes: ObjectClasses
+) -> dict[str, str]:
+    """Each parameter's class where the places named as it say one: for every predicate
+    place named like the parameter, the classes that every object seen there has; the
+    parameter gets the class when those places, together, name exactly one. A place with
+    no object seen in it says nothing (``(in ?c ?v)`` before anything is loaded), nor does
+    one whose objects share no class (``(at ?v ?n)``'s first place holds vehicles and
+    packages)."""
+    places: dict[str, list[tuple[str, int]]] = {}
+    for predicate in domain.predicates:
+        if predicate.name in classes.names:
+            continue  # a class's own place is named by habit: zenotravel's (aircraft ?p)
+        for i, parameter in enumerate(predicate.parameters):
+            name = place_name(parameter.name)
+            if name is not None:
+                places.setdefault(name, []).append((predicate.name, i))
+    occupants: dict[tuple[str, int], set[str]] = {}
+    for atom in state:
+        for i, arg in enumerate(atom.args):
+            occupants.setdefault((atom.predicate, i), set()).add(arg)
+    out: dict[str, str] = {}
+    for parameter in action.parameters:
+        name = place_name(parameter.name)
+        named: set[str] = set()
+        for place in places.get(name or "", ()):
+            seen = occupants.get(place)
+            if seen:
+                named |= frozenset.intersection(*(classes.of.get(obj, frozenset()) for obj in seen))
+        if len(named) == 1:
+            out[parameter.name] = named.pop()
+    return out
+
+
+def twins(action: Action) -> list[list[int]]:
+    """The positions of parameters named alike but for digits (``?n1 ?n2``, ``?l1 ?l2``):
+    one kind of object, as an author numbers two of a kind."""
+    groups: dict[str, list[int]] = {}
+    for i, parameter in enumerate(action.parameters):
+        name = place_name(parameter.name)
+        if name is not None and any(ch.isdigit() for ch in parameter.name):
+            groups.setdefault(name, []).append(i)
+    return [g for g in groups.values() if len(g) > 1]
+
+
+KIND_ASSIGNMENTS = 4  # the likeliest class assignments, each searched by the beam
+
+
+class KindModel:
+    """Each parameter's chances of each class (``NO_CLASS``: none), and the groundings
+    of the likeliest assignments of classes to parameters: where the classes are right,
+    the few groundings that work are among a thousand, not millions."""
+
+    def __init__(
+        self,
+        classes: ObjectClasses,
+        marginals: Sequence[Mapping[str, float]],
+        tied: Sequence[Sequence[int]],
+    ) -> None:
+        self.classes = classes
+        grouped = {i for g in tied for i in g}
+        self.variables = [list(g) for g in tied] + [
+            [i] for i in range(len(marginals)) if i not in grouped
+        ]
+        self.marginals = [marginals[v[0]] for v in self.variables]
+
+    def assignments(self) -> list[tuple[float, tuple[str, ...]]]:
+        """The likeliest class per variable, jointly, likeliest first (ties by name)."""
+        options = [sorted(m.items(), key=lambda kv: (-kv[1], kv[0]))[:3] for m in self.marginals]
+        scored = [
+            (math.prod(p for _, p in combo), tuple(c for c, _ in combo))
+            for combo in itertools.product(*options)
+        ]
+        scored.sort(key=lambda item: (-item[0], item[1]))
+        return scored[:KIND_ASSIGNMENTS]
+
+    def object_sets(self, action: Action, table: ObjectTable) -> list[list[frozenset[str]]]:
+        """For each of the likeliest assignments, each parameter's objects under it."""
+        members: dict[str, set[str]] = {c: set() for c in self.classes.names}
+        for obj, cs in self.classes.of.items():
+            for c in cs:
+                members[c].add(obj)
+        out = []
+        for _, assignment in self.assignments():
+            sets: list[frozenset[str]] = [frozenset() for _ in action.parameters]
+            for v, c in zip(self.variables, assignment, strict=True):
+                for i in v:
+                    allowed = table.of_types(action.parameters[i].types)
+                    sets[i] = frozenset(o for o in allowed if c == NO_CLASS or o in members[c])
+            out.append(sets)
+        return out
