@@ -856,22 +856,7 @@ class _Schema:
         # The prior of an action never seen to succeed (see ``score``): each candidate
         # literal is a precondition with a small chance, more when the predicate is named
         # like its parameter; every failure says one of the literals false then was one.
-        # A parameter's class as the places named like it say (places.py), else as its
-        # initial does, unless the places gave that class to a parameter named otherwise:
-        # nomystery's drive takes locations as ?n1 and ?n2, so its ?l1 is no location.
-        placed = {
-            param: c
-            for param, c in (placed or {}).items()
-            if classes is None
-            or not any(_name_prior(Literal(Atom(u, (param,)))) for u in classes.names)
-        }
-        claimed = {(c, stem(param)) for param, c in placed.items()}
-        initials = frozenset(
-            lit
-            for lit in _initial_named(domain, action)
-            if lit.atom.args[0] not in placed
-            and not any(c == lit.atom.predicate and s != stem(lit.atom.args[0]) for c, s in claimed)
-        ) | {Literal(Atom(c, (param,))) for param, c in placed.items()}
+        placed, initials = _classes_named(domain, action, classes, placed or {})
         signed = signature_named(domain, action)
         capabilities = named_capabilities(domain, action)
         prior = [
@@ -885,56 +870,9 @@ class _Schema:
             for lit in literals
         ]
         if classes is not None and not self.known:
-            # Untyped: the class tests are one per parameter, not independent literals
-            # (depots' ?x ?y ?z ?p). Where a parameter's name says its class, the name is
-            # the better prior and stays it; the others' classes are read from failures.
-            tests = [i for i, lit in enumerate(literals) if _is_class_test(lit, classes, index)]
-            named: dict[int, dict[str, float]] = {}
-            for i in tests:
-                lit = literals[i]
-                if lit in initials or lit in siblings or _name_prior(lit):
-                    named[index[lit.atom.args[0]]] = {
-                        lit.atom.predicate: prior[i],
-                        NO_CLASS: 1 - prior[i],
-                    }
-            # Where the places named some parameters' classes, the others' classes are
-            # read from failures too (nomystery's ?l1 ?l2); where only names spoke, the
-            # other tests stay independent literals (grid and driverlog learn slower
-            # otherwise, see bench/results/).
-            spoke = bool(placed) and PER_PARAMETER
-            likely = [
-                (lit, p)
-                for i, (lit, p) in enumerate(zip(literals, prior, strict=True))
-                if p >= SIGNATURE_PRIOR and i not in tests
-            ]
-
-            def rest_held(failure: Transition) -> float:
-                """A likely relation false at the failure explains it without the classes."""
-                where = binding(action, failure.action)
-                return REST_HELD * math.prod(
-                    1 - p
-                    for lit, p in likely
-                    if literal_value(lit, where, failure.before.true_atoms, frozenset()) is False
-                )
-
-            marginals = class_marginals(
-                action,
-                classes,
-                certain,
-                doubtful,
-                named,
-                twins(action) if spoke else (),
-                rest_held if spoke else None,
+            self.kinds = _read_classes(
+                action, classes, literals, prior, initials | siblings, placed, certain, doubtful
             )
-            for i in tests if spoke or not named else ():
-                slot = index[literals[i].atom.args[0]]
-                if slot not in named:
-                    chance = marginals[slot][literals[i].atom.predicate]
-                    prior[i] = min(MAX_CLASS_PRIOR, max(MIN_CLASS_PRIOR, chance))
-            if spoke:
-                self.kinds = KindModel(
-                    classes, [named.get(i) or m for i, m in enumerate(marginals)], twins(action)
-                )
         self.prior = prior
         self.absent = [math.log1p(-p) for p in prior]
         position = {lit: i for i, lit in enumerate(literals)}
@@ -1155,6 +1093,85 @@ class _Schema:
         return sum(1 for i in false if self.kind_of[i] is None) + len(kinds)
 
 
+def _classes_named(
+    domain: Domain, action: Action, classes: ObjectClasses | None, placed: Mapping[str, str]
+) -> tuple[dict[str, str], frozenset[Literal]]:
+    """The parameters' classes the places say (places.py) where no name says one, and the
+    class tests that names or places make likely: a parameter's class as the places named
+    like it say, else as its initial does, unless the places gave that class to a
+    parameter named otherwise (nomystery's drive takes locations as ?n1 and ?n2, so its
+    ?l1 is no location)."""
+    kept = {
+        param: c
+        for param, c in placed.items()
+        if classes is None
+        or not any(_name_prior(Literal(Atom(u, (param,)))) for u in classes.names)
+    }
+    claimed = {(c, stem(param)) for param, c in kept.items()}
+    initials = frozenset(
+        lit
+        for lit in _initial_named(domain, action)
+        if lit.atom.args[0] not in kept
+        and not any(c == lit.atom.predicate and s != stem(lit.atom.args[0]) for c, s in claimed)
+    )
+    return kept, initials | {Literal(Atom(c, (param,))) for param, c in kept.items()}
+
+
+def _read_classes(
+    action: Action,
+    classes: ObjectClasses,
+    literals: Sequence[Literal],
+    prior: list[float],
+    named_literals: frozenset[Literal],
+    placed: Mapping[str, str],
+    certain: Sequence[Transition],
+    doubtful: Sequence[Transition],
+) -> KindModel | None:
+    """In an untyped skeleton the class tests are one per parameter, not independent
+    literals (depots' ?x ?y ?z ?p): their priors, in ``prior``, become each parameter's
+    chance of each class given the failures. Where a name says a parameter's class, the
+    name is the better prior and stays it. Where the places named some parameters'
+    classes, the others' are read from failures too (nomystery's ?l1 ?l2), and the
+    likeliest assignments bound the beam (the model returned); where only names spoke,
+    the other tests stay independent literals (grid and driverlog learn slower otherwise:
+    see bench/results/induction-places.md)."""
+    index = {p.name: i for i, p in enumerate(action.parameters)}
+    tests = [i for i, lit in enumerate(literals) if _is_class_test(lit, classes, index)]
+    named: dict[int, dict[str, float]] = {}
+    for i in tests:
+        lit = literals[i]
+        if lit in named_literals or _name_prior(lit):
+            named[index[lit.atom.args[0]]] = {lit.atom.predicate: prior[i], NO_CLASS: 1 - prior[i]}
+    spoke = bool(placed)
+    likely = [
+        (lit, p)
+        for i, (lit, p) in enumerate(zip(literals, prior, strict=True))
+        if p >= SIGNATURE_PRIOR and i not in tests
+    ]
+
+    def rest_held(failure: Transition) -> float:
+        """A likely relation false at the failure explains it without the classes."""
+        where = binding(action, failure.action)
+        return REST_HELD * math.prod(
+            1 - p
+            for lit, p in likely
+            if literal_value(lit, where, failure.before.true_atoms, frozenset()) is False
+        )
+
+    tied = twins(action) if spoke else ()
+    marginals = class_marginals(
+        action, classes, certain, doubtful, named, tied, rest_held if spoke else None
+    )
+    for i in tests if spoke or not named else ():
+        slot = index[literals[i].atom.args[0]]
+        if slot not in named:
+            chance = marginals[slot][literals[i].atom.predicate]
+            prior[i] = min(MAX_CLASS_PRIOR, max(MIN_CLASS_PRIOR, chance))
+    if not spoke:
+        return None
+    return KindModel(classes, [named.get(i) or m for i, m in enumerate(marginals)], tied)
+
+
 def _kind_parameter(
     literal: Literal, index: Mapping[str, int], fluents: frozenset[str] | None
 ) -> int | None:
@@ -1307,7 +1324,6 @@ def _consumed(effects: Sequence[Effect]) -> tuple[frozenset[Atom], frozenset[str
     return frozenset(deleted), frozenset(moved)
 
 
-PER_PARAMETER = True
 SIGNATURE_PRIOR = 0.5  # a relation over parameters named as the predicate names its own
 
 
