@@ -116,36 +116,50 @@ class KindModel:
         classes: ObjectClasses,
         marginals: Sequence[Mapping[str, float]],
         tied: Sequence[Sequence[int]],
+        named: Iterable[int] = (),
     ) -> None:
         self.classes = classes
+        self.members: dict[str, set[str]] = {c: set() for c in classes.names}
+        for obj, cs in classes.of.items():
+            for c in cs:
+                self.members[c].add(obj)
         grouped = {i for g in tied for i in g}
         self.variables = [list(g) for g in tied] + [
             [i] for i in range(len(marginals)) if i not in grouped
         ]
         self.marginals = [marginals[v[0]] for v in self.variables]
+        self.named = [v[0] in set(named) for v in self.variables]
 
     def assignments(self) -> list[tuple[float, tuple[str, ...]]]:
-        """The likeliest class per variable, jointly, likeliest first (ties by name)."""
-        options = [sorted(m.items(), key=lambda kv: (-kv[1], kv[0]))[:3] for m in self.marginals]
-        scored = [
-            (math.prod(p for _, p in combo), tuple(c for c, _ in combo))
-            for combo in itertools.product(*options)
+        """The likeliest classes of the parameters, jointly, likeliest first (ties by
+        name): a parameter whose name says its class takes it, the others vary. An
+        assignment with more parameters of a class than it has objects is left out (two
+        fuel levels and a truck among two trucks)."""
+        options = [
+            [(c, p) for c, p in m.items() if c != NO_CLASS]
+            if named
+            else sorted(m.items(), key=lambda kv: (-kv[1], kv[0]))[:KIND_ASSIGNMENTS]
+            for m, named in zip(self.marginals, self.named, strict=True)
         ]
+        scored = []
+        for combo in itertools.product(*options):
+            needed: dict[str, int] = {}
+            for v, (c, _) in zip(self.variables, combo, strict=True):
+                if c != NO_CLASS:
+                    needed[c] = needed.get(c, 0) + len(v)
+            if all(n <= len(self.members[c]) for c, n in needed.items()):
+                scored.append((math.prod(p for _, p in combo), tuple(c for c, _ in combo)))
         scored.sort(key=lambda item: (-item[0], item[1]))
         return scored[:KIND_ASSIGNMENTS]
 
     def object_sets(self, action: Action, table: ObjectTable) -> list[list[frozenset[str]]]:
         """For each of the likeliest assignments, each parameter's objects under it."""
-        members: dict[str, set[str]] = {c: set() for c in self.classes.names}
-        for obj, cs in self.classes.of.items():
-            for c in cs:
-                members[c].add(obj)
         out = []
         for _, assignment in self.assignments():
             sets: list[frozenset[str]] = [frozenset() for _ in action.parameters]
             for v, c in zip(self.variables, assignment, strict=True):
                 for i in v:
                     allowed = table.of_types(action.parameters[i].types)
-                    sets[i] = frozenset(o for o in allowed if c == NO_CLASS or o in members[c])
+                    sets[i] = frozenset(o for o in allowed if c == NO_CLASS or o in self.members[c])
             out.append(sets)
         return out

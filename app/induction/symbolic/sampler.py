@@ -84,6 +84,7 @@ from app.planner import plan
 MAX_GROUNDINGS = 250  # per action schema and step, sampled with the seed when there are more
 RESAMPLES = 3
 BEAM_WIDTH = 12  # groundings built by beam search per action schema and step
+ENUMERATED_GROUNDINGS = 3000  # a class assignment's groundings judged one by one at most
 
 
 class SymbolicSampler:
@@ -744,7 +745,7 @@ def _candidates(
     built = schema.beam(action, table, keys)
     if schema.kinds is not None:
         for allowed in schema.kinds.object_sets(action, table):
-            built += schema.beam(action, table, keys, allowed=allowed)
+            built += schema.likeliest(action, table, keys, allowed)
     return candidates + [g for g in dict.fromkeys(built) if g not in sampled]
 
 
@@ -1023,6 +1024,30 @@ class _Schema:
             beams = grown[:width]
         return [GroundAction(action.name, args) for _, args in beams]
 
+    def likeliest(
+        self,
+        action: Action,
+        table: ObjectTable,
+        keys: set[_Key],
+        allowed: Sequence[Collection[str]],
+    ) -> list[GroundAction]:
+        """The groundings over ``allowed`` objects likeliest to work, each judged whole
+        (every failure's clause too) when there are few enough, else as the beam builds
+        them: a beam ranks partial groundings by their literals alone, so after a few
+        failures every grounding it keeps may be one those failures rule out."""
+        if math.prod(len(objs) for objs in allowed) > ENUMERATED_GROUNDINGS:
+            return self.beam(action, table, keys, allowed=allowed)
+        scored = []
+        for args in itertools.product(*(sorted(objs) for objs in allowed)):
+            if len(set(args)) < len(args):
+                continue
+            g = GroundAction(action.name, args)
+            logp = self.log_chance(g, keys)
+            if logp is not None:
+                scored.append((-logp, args, g))
+        scored.sort(key=itemgetter(0, 1))
+        return [g for _, _, g in scored[:BEAM_WIDTH]]
+
     def _by_last_parameter(self, n: int) -> list[list[tuple[_Compiled, float, float]]]:
         """Literals grouped by the last parameter position they read (-1: none, at 0)."""
         groups: list[list[tuple[_Compiled, float, float]]] = [[] for _ in range(max(n, 1))]
@@ -1169,7 +1194,7 @@ def _read_classes(
             prior[i] = min(MAX_CLASS_PRIOR, max(MIN_CLASS_PRIOR, chance))
     if not spoke:
         return None
-    return KindModel(classes, [named.get(i) or m for i, m in enumerate(marginals)], tied)
+    return KindModel(classes, [named.get(i) or m for i, m in enumerate(marginals)], tied, named)
 
 
 def _kind_parameter(
