@@ -11,7 +11,7 @@ from app.induction.evidence import Snapshot, Transition
 from app.induction.lifting import Literal
 from app.induction.symbolic.classes import NO_CLASS, class_marginals, object_classes
 from app.induction.symbolic.places import KindModel, place_classes, twins
-from app.induction.symbolic.sampler import INITIAL_PRIOR, _candidates, _Schema, _state_keys
+from app.induction.symbolic.sampler import INITIAL_PRIOR, _Schema, _state_keys
 from app.pddl.grounding import ObjectTable
 from app.pddl.model import Atom, GroundAction
 
@@ -90,33 +90,55 @@ def test_a_failure_where_the_named_classes_held_blames_the_others(
     assert told[3]["location"] < excused[3]["location"]
 
 
-def test_the_likeliest_classes_bound_the_beam_to_the_objects_that_may_work(
+def test_the_named_classes_stay_and_the_others_vary_over_the_likeliest_assignments(
+    nomystery: PddlEnvironment,
+) -> None:
+    skeleton = nomystery.skeleton()
+    drive = skeleton.action("drive")
+    classes = object_classes(skeleton, nomystery._problem, [])
+    assert classes is not None
+    named = {"vehicle": 0.5, NO_CLASS: 0.5}
+    place = {"location": 0.5, NO_CLASS: 0.5}
+    # Untried, ?l1 and ?l2 are alike likely any class; vehicle a little likelier.
+    unknown = {c: 0.15 for c in classes.names} | {"vehicle": 0.2, NO_CLASS: 0.1}
+    model = KindModel(classes, [named, place, place, unknown, unknown], twins(drive), (0, 1, 2))
+    assignments = [a for _, a in model.assignments()]
+    # Variables: the ?n twins, the ?l twins, then ?v. Named classes are kept, and two
+    # vehicles cannot be ?v, ?l1 and ?l2 at once.
+    assert all(a[0] == "location" and a[2] == "vehicle" for a in assignments)
+    assert "vehicle" not in {a[1] for a in assignments}
+    assert len({a[1] for a in assignments}) == len(assignments) == 4
+
+
+def test_an_assignment_s_groundings_are_judged_whole_so_failures_rule_them_out(
     nomystery: PddlEnvironment,
 ) -> None:
     skeleton = nomystery.skeleton()
     drive = skeleton.action("drive")
     problem = nomystery._problem
+    init = problem.init
     classes = object_classes(skeleton, problem, [])
     assert classes is not None
-    fuel = {c: 0.05 for c in sorted(classes.names)} | {"fuel-number": 0.7, NO_CLASS: 0.05}
-    named = {"vehicle": 0.5, NO_CLASS: 0.5}
+    table = ObjectTable(skeleton, problem)
+    keys = _state_keys(init)
+    fuel = {c: 0.05 for c in classes.names} | {"fuel-number": 0.7, NO_CLASS: 0.05}
     model = KindModel(
         classes,
-        [named, {"location": 0.5, NO_CLASS: 0.5}, {"location": 0.5, NO_CLASS: 0.5}, fuel, fuel],
+        [{"vehicle": 0.5, NO_CLASS: 0.5}, *[{"location": 0.5, NO_CLASS: 0.5}] * 2, fuel, fuel],
         twins(drive),
+        (0, 1, 2),
     )
-    assignment = model.assignments()[0][1]
-    assert "fuel-number" in assignment
-    table = ObjectTable(skeleton, problem)
     sets = model.object_sets(drive, table)[0]
     assert sets[3] == sets[4] == {f"fuel-{n}" for n in range(6)}
-    # The flat beam fills ?l1 ?l2 with locations, which make the most relations true;
-    # bounded by the likeliest classes, it builds drives over fuel levels as well.
-    placed = place_classes(skeleton, drive, problem.init, classes)
+    placed = place_classes(skeleton, drive, init, classes)
+    # The flat beam fills ?l1 ?l2 with locations, which make the most relations true.
     schema = _Schema(skeleton, drive, None, [], frozenset(), classes=classes, placed=placed)
-    keys = _state_keys(problem.init)
-    flat = schema.beam(drive, table, keys)
-    assert not any(g.args[3].startswith("fuel-") for g in flat)
-    schema.kinds = model
-    bounded = [g for g in _candidates(schema, drive, {}, table, keys) if g not in flat]
-    assert bounded and all(g.args[3] in sets[3] and g.args[4] in sets[4] for g in bounded[:12])
+    assert not any(g.args[3].startswith("fuel-") for g in schema.beam(drive, table, keys))
+    first = schema.likeliest(drive, table, keys, sets)
+    assert first and all(g.args[3] in sets[3] and g.args[4] in sets[4] for g in first)
+    # Each of those failed: none comes back, nor any grounding those failures rule out.
+    failures = [Transition(g, Snapshot(init), Snapshot(init)) for g in first]
+    after = _Schema(skeleton, drive, None, failures, frozenset(), classes=classes, placed=placed)
+    again = after.likeliest(drive, table, keys, sets)
+    assert again and not set(again) & set(first)
+    assert all(after.log_chance(g, keys) is not None for g in again)
