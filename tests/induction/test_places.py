@@ -103,11 +103,12 @@ def test_the_named_classes_stay_and_the_others_vary_over_the_likeliest_assignmen
     unknown = {c: 0.15 for c in classes.names} | {"vehicle": 0.2, NO_CLASS: 0.1}
     model = KindModel(classes, [named, place, place, unknown, unknown], twins(drive), (0, 1, 2))
     assignments = [a for _, a in model.assignments()]
-    # Variables: the ?n twins, the ?l twins, then ?v. Named classes are kept, and two
-    # vehicles cannot be ?v, ?l1 and ?l2 at once.
+    # Variables: the ?n twins, the ?l twins, then ?v. Named classes are kept; of the
+    # four likeliest classes of the ?l twins, vehicle is left out: two vehicles cannot be
+    # ?v, ?l1 and ?l2 at once.
     assert all(a[0] == "location" and a[2] == "vehicle" for a in assignments)
     assert "vehicle" not in {a[1] for a in assignments}
-    assert len({a[1] for a in assignments}) == len(assignments) == 4
+    assert len({a[1] for a in assignments}) == len(assignments) == 3
 
 
 def test_an_assignment_s_groundings_are_judged_whole_so_failures_rule_them_out(

@@ -138,7 +138,7 @@ class KindModel:
         options = [
             [(c, p) for c, p in m.items() if c != NO_CLASS]
             if named
-            else sorted(m.items(), key=lambda kv: (-kv[1], kv[0]))
+            else sorted(m.items(), key=lambda kv: (-kv[1], kv[0]))[:KIND_ASSIGNMENTS]
             for m, named in zip(self.marginals, self.named, strict=True)
         ]
         scored = []
