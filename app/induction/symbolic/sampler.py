@@ -1192,7 +1192,7 @@ def _read_classes(
         if slot not in named:
             chance = marginals[slot][literals[i].atom.predicate]
             prior[i] = min(MAX_CLASS_PRIOR, max(MIN_CLASS_PRIOR, chance))
-    if not spoke and (named or not KIND_MODEL_UNNAMED):
+    if not spoke:
         return None
     return KindModel(classes, [named.get(i) or m for i, m in enumerate(marginals)], tied, named)
 
@@ -1349,7 +1349,6 @@ def _consumed(effects: Sequence[Effect]) -> tuple[frozenset[Atom], frozenset[str
     return frozenset(deleted), frozenset(moved)
 
 
-KIND_MODEL_UNNAMED = False
 SIGNATURE_PRIOR = 0.5  # a relation over parameters named as the predicate names its own
 
 
