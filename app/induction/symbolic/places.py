@@ -103,7 +103,7 @@ def twins(action: Action) -> list[list[int]]:
     return [g for g in groups.values() if len(g) > 1]
 
 
-KIND_ASSIGNMENTS = 4  # the likeliest class assignments, each searched by the beam
+KIND_ASSIGNMENTS = 4  # the likeliest class assignments whose groundings are judged
 
 
 class KindModel:
@@ -128,7 +128,8 @@ class KindModel:
             [i] for i in range(len(marginals)) if i not in grouped
         ]
         self.marginals = [marginals[v[0]] for v in self.variables]
-        self.named = [v[0] in set(named) for v in self.variables]
+        fixed = set(named)
+        self.named = [v[0] in fixed for v in self.variables]
 
     def assignments(self) -> list[tuple[float, tuple[str, ...]]]:
         """The likeliest classes of the parameters, jointly, likeliest first (ties by

@@ -739,7 +739,8 @@ def _candidates(
     table: ObjectTable,
     keys: set[_Key],
 ) -> list[GroundAction]:
-    """The sampled groundings of the action, and those the beam builds as most satisfied."""
+    """The sampled groundings of the action, those the beam builds as most satisfied, and
+    where the places named classes, the likeliest under each likely class assignment."""
     candidates = list(groundings.get(action.name, ()))
     sampled = set(candidates)
     built = schema.beam(action, table, keys)
