@@ -30,10 +30,10 @@ def test_the_places_named_like_a_parameter_say_its_class(nomystery: PddlEnvironm
     classes = object_classes(skeleton, nomystery._problem, [])
     assert classes is not None
     # (at ?v ?n) and (capacity ?v ?s): only vehicles have a capacity, only places hold things.
-    drive = place_classes(skeleton, skeleton.action("drive"), init, classes)
+    drive = place_classes(skeleton, init, classes)["drive"]
     assert drive == {"?v": "vehicle", "?n1": "location", "?n2": "location"}
     # No place is named ?l; (in ?c ?v) holds nothing yet, so ?c is not said either.
-    load = place_classes(skeleton, skeleton.action("load"), init, classes)
+    load = place_classes(skeleton, init, classes)["load"]
     assert load == {
         "?v": "vehicle",
         "?n": "location",
@@ -49,7 +49,7 @@ def test_a_class_the_places_gave_to_other_parameters_is_not_read_from_an_initial
     skeleton = nomystery.skeleton()
     drive = skeleton.action("drive")
     classes = object_classes(skeleton, nomystery._problem, [])
-    placed = place_classes(skeleton, drive, nomystery._problem.init, classes)
+    placed = place_classes(skeleton, nomystery._problem.init, classes)["drive"]
     schema = _Schema(skeleton, drive, None, [], frozenset(), classes=classes, placed=placed)
     prior = dict(zip(schema.literals, schema.prior, strict=True))
     assert prior[Literal(Atom("location", ("?n1",)))] == INITIAL_PRIOR
@@ -131,7 +131,7 @@ def test_an_assignment_s_groundings_are_judged_whole_so_failures_rule_them_out(
     )
     sets = model.object_sets(drive, table)[0]
     assert sets[3] == sets[4] == {f"fuel-{n}" for n in range(6)}
-    placed = place_classes(skeleton, drive, init, classes)
+    placed = place_classes(skeleton, init, classes)["drive"]
     # The flat beam fills ?l1 ?l2 with locations, which make the most relations true.
     schema = _Schema(skeleton, drive, None, [], frozenset(), classes=classes, placed=placed)
     assert not any(g.args[3].startswith("fuel-") for g in schema.beam(drive, table, keys))

@@ -30,6 +30,7 @@ MIN_CLASS_PRIOR, MAX_CLASS_PRIOR = 0.02, 0.9
 class ObjectClasses:
     names: frozenset[str]  # the class predicates
     of: Mapping[str, frozenset[str]]  # each object's classes
+    members: Mapping[str, frozenset[str]]  # each class's objects
 
 
 def is_untyped(skeleton: Domain) -> bool:
@@ -59,7 +60,11 @@ def object_classes(
     for c in names:
         for obj in members[c]:
             of.setdefault(obj, set()).add(c)
-    return ObjectClasses(names, {obj: frozenset(cs) for obj, cs in of.items()})
+    return ObjectClasses(
+        names,
+        {obj: frozenset(cs) for obj, cs in of.items()},
+        {c: frozenset(members[c]) for c in names},
+    )
 
 
 def class_marginals(

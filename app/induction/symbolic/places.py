@@ -59,14 +59,14 @@ def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
 
 
 def place_classes(
-    domain: Domain, action: Action, state: Iterable[Atom], classes: ObjectClasses
-) -> dict[str, str]:
-    """Each parameter's class where the places named as it say one: for every predicate
-    place named like the parameter, the classes that every object seen there has; the
-    parameter gets the class when those places, together, name exactly one. A place with
-    no object seen in it says nothing (``(in ?c ?v)`` before anything is loaded), nor does
-    one whose objects share no class (``(at ?v ?n)``'s first place holds vehicles and
-    packages)."""
+    domain: Domain, state: Iterable[Atom], classes: ObjectClasses
+) -> dict[str, dict[str, str]]:
+    """Per action, each parameter's class where the places named as it say one: for every
+    predicate place named like the parameter, the classes that every object seen there
+    has; the parameter gets the class when those places, together, name exactly one. A
+    place with no object seen in it says nothing (``(in ?c ?v)`` before anything is
+    loaded), nor does one whose objects share no class (``(at ?v ?n)``'s first place holds
+    vehicles and packages)."""
     places: dict[str, list[tuple[str, int]]] = {}
     for predicate in domain.predicates:
         if predicate.name in classes.names:
@@ -79,16 +79,20 @@ def place_classes(
     for atom in state:
         for i, arg in enumerate(atom.args):
             occupants.setdefault((atom.predicate, i), set()).add(arg)
-    out: dict[str, str] = {}
-    for parameter in action.parameters:
-        name = place_name(parameter.name)
-        named: set[str] = set()
-        for place in places.get(name or "", ()):
+    by_name: dict[str, set[str]] = {}
+    for name, named_places in places.items():
+        named = by_name.setdefault(name, set())
+        for place in named_places:
             seen = occupants.get(place)
             if seen:
                 named |= frozenset.intersection(*(classes.of.get(obj, frozenset()) for obj in seen))
-        if len(named) == 1:
-            out[parameter.name] = named.pop()
+    out: dict[str, dict[str, str]] = {}
+    for action in domain.actions:
+        out[action.name] = {}
+        for parameter in action.parameters:
+            named = by_name.get(place_name(parameter.name) or "", set())
+            if len(named) == 1:
+                out[action.name][parameter.name] = next(iter(named))
     return out
 
 
@@ -119,10 +123,6 @@ class KindModel:
         named: Iterable[int] = (),
     ) -> None:
         self.classes = classes
-        self.members: dict[str, set[str]] = {c: set() for c in classes.names}
-        for obj, cs in classes.of.items():
-            for c in cs:
-                self.members[c].add(obj)
         grouped = {i for g in tied for i in g}
         self.variables = [list(g) for g in tied] + [
             [i] for i in range(len(marginals)) if i not in grouped
@@ -148,7 +148,7 @@ class KindModel:
             for v, (c, _) in zip(self.variables, combo, strict=True):
                 if c != NO_CLASS:
                     needed[c] = needed.get(c, 0) + len(v)
-            if all(n <= len(self.members[c]) for c, n in needed.items()):
+            if all(n <= len(self.classes.members[c]) for c, n in needed.items()):
                 scored.append((math.prod(p for _, p in combo), tuple(c for c, _ in combo)))
         scored.sort(key=lambda item: (-item[0], item[1]))
         return scored[:KIND_ASSIGNMENTS]
@@ -161,6 +161,8 @@ class KindModel:
             for v, c in zip(self.variables, assignment, strict=True):
                 for i in v:
                     allowed = table.of_types(action.parameters[i].types)
-                    sets[i] = frozenset(o for o in allowed if c == NO_CLASS or o in self.members[c])
+                    sets[i] = frozenset(
+                        o for o in allowed if c == NO_CLASS or o in self.classes.members[c]
+                    )
             out.append(sets)
         return out

@@ -712,6 +712,7 @@ def _schemas(
         lit.positive and len(lit.atom.args) == 1 for h in hypotheses.values() for lit in h.confirmed
     ):
         gates = kind_gates(context.transitions, fluents)
+    placed = place_classes(context.skeleton, context.problem.init, classes) if classes else {}
     return {
         action.name: _Schema(
             context.skeleton,
@@ -724,9 +725,7 @@ def _schemas(
             goal,
             gates,
             fluents,
-            place_classes(context.skeleton, action, context.problem.init, classes)
-            if classes is not None
-            else {},
+            placed.get(action.name, {}),
         )
         for action in context.skeleton.actions
     }
@@ -1158,7 +1157,8 @@ def _read_classes(
     chance of each class given the failures. Where a name says a parameter's class, the
     name is the better prior and stays it. Where the places named some parameters'
     classes, the others' are read from failures too (nomystery's ?l1 ?l2), and the
-    likeliest assignments bound the beam (the model returned); where only names spoke,
+    likeliest assignments say which groundings to judge (the model returned); where only
+    names spoke,
     the other tests stay independent literals (grid and driverlog learn slower otherwise:
     see bench/results/induction-places.md)."""
     index = {p.name: i for i, p in enumerate(action.parameters)}
