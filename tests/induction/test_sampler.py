@@ -728,3 +728,43 @@ def test_a_relation_over_parameters_named_as_the_predicate_names_its_places_is_l
     schema = _Schema(nomystery, drive, None, [], frozenset())
     prior = {str(lit.formula()): p for lit, p in zip(schema.literals, schema.prior, strict=True)}
     assert prior["(at ?v ?n1)"] == SIGNATURE_PRIOR > 4 * prior["(at ?n1 ?v)"]
+
+
+def test_with_types_the_place_names_speak_only_where_the_types_leave_a_choice() -> None:
+    elevators = parse_domain(
+        """
+        (define (domain elevators)
+          (:requirements :typing)
+          (:types elevator passenger count)
+          (:predicates (passenger-at ?person - passenger ?floor - count)
+                       (boarded ?person - passenger ?lift - elevator)
+                       (lift-at ?lift - elevator ?floor - count)
+                       (passengers ?lift - elevator ?n - count)
+                       (next ?n1 - count ?n2 - count)
+                       (up ?from - count ?to - count))
+          (:action board :parameters (?p - passenger ?lift - elevator ?f ?n1 ?n2 - count))
+          (:action go :parameters (?lift - elevator ?floor - count))
+          (:action up :parameters (?from ?to - count))
+          (:action down :parameters (?from ?to - count)))
+        """
+    )
+    named = {str(lit.formula()) for lit in signature_named(elevators, elevators.action("board"))}
+    # Three counts: the names say which is the floor (?f abbreviates ?floor, ?p ?person).
+    # (boarded ?p ?lift) is over parameters whose types already say which they are.
+    assert named == {
+        "(passenger-at ?p ?f)",
+        "(lift-at ?lift ?f)",
+        "(passengers ?lift ?n1)",
+        "(passengers ?lift ?n2)",
+        "(next ?n1 ?n2)",
+        "(next ?n2 ?n1)",
+    }
+    # One count: its type already says it is the floor.
+    assert signature_named(elevators, elevators.action("go")) == frozenset()
+
+    # A relation named after another action is that action's own.
+    def named_in(action: str) -> set[str]:
+        return {str(lit.formula()) for lit in signature_named(elevators, elevators.action(action))}
+
+    assert named_in("up") == {"(up ?from ?to)"}
+    assert named_in("down") == set()

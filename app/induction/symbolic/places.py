@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 
 from app.induction.lifting import Literal, candidate_literals
@@ -37,25 +38,50 @@ def place_name(name: str) -> str | None:
 
 
 def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
-    """In an untyped skeleton, a relation whose every argument is named as the predicate
-    names that place: ``(at ?v ?n1)`` in nomystery's drive, where the skeleton declares
-    ``(at ?v ?n)``. A reader takes it for the fact the action is about (on the untyped
-    benchmark domains two such relations in three are preconditions, against one literal
-    in nine)."""
-    if not is_untyped(domain):
-        return frozenset()  # declared types say more than names
+    """A relation whose every argument is named as the predicate names that place: ``(at
+    ?v ?n1)`` in nomystery's drive, where the skeleton declares ``(at ?v ?n)``. A reader
+    takes it for the fact the action is about (on the untyped benchmark domains two such
+    relations in three are preconditions, against one literal in nine).
+
+    With declared types, only where the types leave a choice: a relation over a
+    parameter that shares its type with another (elevators' board takes ``?f ?n1 ?n2``,
+    all counts; ``(lift-at ?lift ?f)`` and ``(passengers ?lift ?n1)`` say which is the
+    floor, as the skeleton's ``(lift-at ?lift ?floor)`` and ``(passengers ?lift ?n)``
+    name them). There an abbreviation names a place too (``?f`` for ``?floor``): the type
+    already says what the place holds.
+
+    A relation named after another action is that action's own: RTFM's ``up(?from ?to)``
+    reads ``(up ?from ?to)``, not ``(down ?from ?to)``."""
+    untyped = is_untyped(domain)
+    others = {stem(a.name) for a in domain.actions if a.name != action.name}
     declared = {p.name: [place_name(q.name) for q in p.parameters] for p in domain.predicates}
+    types = Counter(p.types for p in action.parameters)
+    shared = {p.name for p in action.parameters if types[p.types] > 1}
     params = {p.name for p in action.parameters}
     out = set()
     for literal in candidate_literals(domain, action, negative=False, equality=False):
         atom = literal.atom
         names = declared[atom.predicate]  # candidates come from the declared predicates
-        if len(atom.args) >= 2 and all(
-            arg in params and name is not None and stem(arg) == name
-            for arg, name in zip(atom.args, names, strict=True)
+        if (
+            len(atom.args) >= 2
+            and stem(atom.predicate) not in others
+            and (untyped or shared.intersection(atom.args))
+            and all(
+                arg in params and _names(stem(arg), name, abbreviated=not untyped)
+                for arg, name in zip(atom.args, names, strict=True)
+            )
         ):
             out.add(literal)
     return frozenset(out)
+
+
+def _names(parameter: str, place: str | None, *, abbreviated: bool) -> bool:
+    """Whether a parameter's stem names a place: the same name, or (``abbreviated``) its
+    start (``?f`` for ``?floor``; not ``?curbsrc`` for ``?curb``, a role the place does not
+    name: parking's source and destination curbs would both read as the car's)."""
+    if place is None or not parameter:
+        return False
+    return parameter == place or (abbreviated and place.startswith(parameter))
 
 
 def place_classes(
