@@ -271,6 +271,8 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
         if optimistic:
             state = state.evolve(optimism_tried=key)
     record: Record = {"source": trajectory.source, "actions": [str(a) for a in trajectory.actions]}
+    if trajectory.note:
+        record["why"] = trajectory.note  # the explorer's reason, for the audit
     if trajectory.planner_timeouts:
         record["planner_timeouts"] = trajectory.planner_timeouts
         record["limit_s"] = context.planner_timeout_s

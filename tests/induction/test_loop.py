@@ -49,6 +49,10 @@ def test_blocksworld_is_learned_exactly_and_the_goal_reached() -> None:
 
     assert validate_plan(truth.domain, truth.problem, Plan(result.plan)).valid
     assert summary["nes"] == env.steps_taken
+    # Each exploring walk's record says why the explorer took it, for the audit.
+    walks = [r for r in result.state.records if r["phase"] == "sample"]
+    reasons = {r["why"] for r in walks if "why" in r}
+    assert reasons and all(isinstance(why, str) and why for why in reasons)
 
 
 def test_the_summary_names_parameters_no_success_told_apart() -> None:
