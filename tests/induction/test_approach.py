@@ -10,7 +10,7 @@ from dataclasses import replace
 from app.belief import Belief, to_domain
 from app.induction.evidence import Snapshot, Transition
 from app.induction.modules import SamplingContext
-from app.induction.symbolic.approach import addable, swapped, way_to
+from app.induction.symbolic.approach import addable, way_to
 from app.induction.symbolic.sampler import explore
 from app.induction.symbolic.semantics import propose_semantics
 from app.pddl.model import Atom, GroundAction, Problem, TypedName
@@ -242,38 +242,3 @@ def test_no_way_whose_first_step_already_failed_in_a_state_like_this() -> None:
     stuck = [*transitions, Transition(first, Snapshot(state), Snapshot(state))]
     again = explore(context(stuck, state), random.Random(0))
     assert not again.actions or again.actions[0] != first
-
-
-def test_atoms_a_learned_action_swaps_on_the_objects_they_share_clash() -> None:
-    trays = parse_domain(
-        """
-        (define (domain trays)
-          (:requirements :strips :typing)
-          (:types sandwich tray place)
-          (:predicates (at-kitchen ?s - sandwich) (ontray ?s - sandwich ?t - tray)
-                       (at ?t - tray ?p - place) (visited ?p - place) (here ?p - place)
-                       (handempty) (holding ?s - sandwich))
-          (:action put :parameters (?s - sandwich ?t - tray)
-            :effect (and (not (at-kitchen ?s)) (ontray ?s ?t)))
-          (:action move :parameters (?t - tray ?from ?to - place)
-            :effect (and (not (at ?t ?from)) (at ?t ?to)))
-          (:action visit :parameters (?from ?to - place)
-            :effect (and (not (here ?from)) (here ?to) (visited ?to)))
-          (:action take :parameters (?s - sandwich)
-            :effect (and (not (handempty)) (holding ?s))))
-        """
-    )
-    clash = swapped(trays, {"put", "move", "visit", "take"})
-    # A sandwich put on a tray leaves the kitchen: not both, for one sandwich.
-    assert clash(("ontray", ("s1", "t1")), ("at-kitchen", ("s1",)))
-    assert clash(("at-kitchen", ("s1",)), ("ontray", ("s1", "t1")))
-    assert not clash(("ontray", ("s1", "t1")), ("at-kitchen", ("s2",)))
-    # A tray stands in one place; two trays in two places are fine.
-    assert clash(("at", ("t1", "p1")), ("at", ("t1", "p2")))
-    assert not clash(("at", ("t1", "p1")), ("at", ("t2", "p2")))
-    assert not clash(("at", ("t1", "p1")), ("at", ("t1", "p1")))
-    # Sharing no object, they clash only where one is nullary.
-    assert not clash(("visited", ("p2",)), ("here", ("p1",)))
-    assert clash(("holding", ("s1",)), ("handempty", ()))
-    # Only what is learned speaks.
-    assert not swapped(trays, {"move"})(("ontray", ("s1", "t1")), ("at-kitchen", ("s1",)))

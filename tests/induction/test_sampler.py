@@ -11,6 +11,7 @@ from app.induction.modules import SamplingContext
 from app.induction.symbolic.approach import way_to_test
 from app.induction.symbolic.places import signature_named
 from app.induction.symbolic.sampler import (
+    NAMED_PRIOR,
     RETRIES_UNDER_MASK,
     SIGNATURE_PRIOR,
     _approach_test,
@@ -762,9 +763,11 @@ def test_with_types_the_place_names_speak_only_where_the_types_leave_a_choice() 
     # One count: its type already says it is the floor.
     assert signature_named(elevators, elevators.action("go")) == frozenset()
 
-    # A relation named after another action is that action's own.
+    # A relation named after an action is read by that name alone (up's own prior).
     def named_in(action: str) -> set[str]:
         return {str(lit.formula()) for lit in signature_named(elevators, elevators.action(action))}
 
-    assert named_in("up") == {"(up ?from ?to)"}
-    assert named_in("down") == set()
+    assert named_in("up") == named_in("down") == set()
+    schema = _Schema(elevators, elevators.action("up"), None, [], frozenset())
+    prior = {str(lit.formula()): p for lit, p in zip(schema.literals, schema.prior, strict=True)}
+    assert prior["(up ?from ?to)"] == NAMED_PRIOR

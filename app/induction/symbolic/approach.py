@@ -85,48 +85,6 @@ def addable(
     return can_add
 
 
-def swapped(likely: Domain, known: Collection[str]) -> Callable[[Key, Key], bool]:
-    """Whether a learned action makes one of two atoms true as it makes the other false, on
-    the objects they share: ``put_on_tray`` adds ``(ontray ?s ?t)`` and deletes
-    ``(at_kitchen_sandwich ?s)``, so a sandwich is not both on a tray and in the kitchen,
-    and a way is not planned to a state where it is. Atoms that share no object clash only
-    where one is nullary (``(handempty)`` and ``(holding ?x)``): visitall's ``(visited ?to)``
-    and ``(at-robot ?from)`` hold together of other cells. Unconditional effects only."""
-    # For each pair of predicates, the argument positions that must agree for a clash.
-    constraints: dict[tuple[str, str], list[tuple[tuple[int, int], ...]]] = {}
-    for action in learned_only(likely, known).actions:
-        leaves = effect_leaves(action.effect, conditional=False)
-        adds = [e.atom for e in leaves if isinstance(e, Add)]
-        deletes = [e.atom for e in leaves if isinstance(e, Delete)]
-        for a in adds:
-            for d in deletes:
-                if a == d:
-                    continue
-                shared = tuple(
-                    (i, j)
-                    for i, x in enumerate(a.args)
-                    for j, y in enumerate(d.args)
-                    if x == y and x.startswith("?")
-                )
-                if shared or not a.args or not d.args:
-                    constraints.setdefault((a.predicate, d.predicate), []).append(shared)
-                    flipped = tuple((j, i) for i, j in shared)
-                    constraints.setdefault((d.predicate, a.predicate), []).append(flipped)
-
-    def clash(first: Key, second: Key) -> bool:
-        if first == second:
-            return False
-        for shared in constraints.get((first[0], second[0]), ()):
-            if all(
-                i < len(first[1]) and j < len(second[1]) and first[1][i] == second[1][j]
-                for i, j in shared
-            ):
-                return True
-        return False
-
-    return clash
-
-
 def learned_only(domain: Domain, known: Collection[str]) -> Domain:
     """The domain with only the learned actions: an untried one has no precondition, so it
     is believed applicable everywhere (and grounding it everywhere is costly)."""

@@ -50,10 +50,11 @@ def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
     name them). There an abbreviation names a place too (``?f`` for ``?floor``): the type
     already says what the place holds.
 
-    A relation named after another action is that action's own: RTFM's ``up(?from ?to)``
-    reads ``(up ?from ?to)``, not ``(down ?from ?to)``."""
+    A relation named after an action is read by that name alone: RTFM's ``up(?from ?to)``
+    reads ``(up ?from ?to)`` as its own (``sampler._action_named``), not ``(down ?from
+    ?to)``."""
     untyped = is_untyped(domain)
-    others = {stem(a.name) for a in domain.actions if a.name != action.name}
+    actions = {stem(a.name) for a in domain.actions}
     declared = {p.name: [place_name(q.name) for q in p.parameters] for p in domain.predicates}
     types = Counter(p.types for p in action.parameters)
     shared = {p.name for p in action.parameters if types[p.types] > 1}
@@ -64,7 +65,7 @@ def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
         names = declared[atom.predicate]  # candidates come from the declared predicates
         if (
             len(atom.args) >= 2
-            and stem(atom.predicate) not in others
+            and stem(atom.predicate) not in actions
             and (untyped or shared.intersection(atom.args))
             and all(
                 arg in params and _names(stem(arg), name, abbreviated=not untyped)

@@ -33,7 +33,6 @@ from app.induction.symbolic.approach import (
     deleted_atoms,
     effect_leaves,
     learned_only,
-    swapped,
     way_to,
     way_to_test,
 )
@@ -327,13 +326,12 @@ def _approach_untried(
     can_add = addable(likely, known, state)
     keys = _state_keys(state)
     clash = _never_together(context.transitions)
-    made_false = swapped(likely, known)
     table = ObjectTable(context.skeleton, context.problem)
     options: list[tuple[float, str, GroundAction, frozenset[Atom]]] = []
     for action in untried:
         schema = schemas[action.name]
         for g in _candidates(schema, action, groundings, table, keys):
-            found = schema.approach(g, keys, can_add, clash, made_false)
+            found = schema.approach(g, keys, can_add, clash)
             if found is not None and (here is None or _per_step(found) > here):
                 rank = found[0] + schema.goal_bonus(g, keys)
                 options.append((rank, str(g), g, found[1]))
@@ -925,16 +923,13 @@ class _Schema:
         keys: set[_Key],
         can_add: Callable[[_Key], bool],
         clash: Callable[[_Key, _Key], bool] = lambda a, b: False,
-        swaps: Callable[[_Key, _Key], bool] = lambda a, b: False,
     ) -> tuple[float, frozenset[Atom]] | None:
         """For an action never seen to succeed: the atoms to make true first so that ``g``
         may work, and the log-chance it then works, less a cost per atom. The atoms: each
         likely literal (named, lent), one literal per failure clause that holds nowhere
         now, then each literal likely enough to be worth the way; all such as a learned
         action can add (``can_add``), none that ``clash`` (never seen together) with one
-        chosen before; a literal only worth the way, none that a learned action makes false
-        as it makes a chosen one true (``swaps``: not both the sandwich on the tray and the
-        sandwich in the kitchen, a goal no way reaches).
+        chosen before.
         A literal true now that clashes with a chosen one counts as false then. None when
         nothing need change, or a needed atom is out of reach."""
         if self.known:
@@ -981,7 +976,7 @@ class _Schema:
         for i in sorted(range(len(held)), key=lambda i: -self.posterior[i]):
             if -math.log1p(-self.posterior[i]) <= APPROACH_COST:
                 break
-            if i not in goal and open_(i) and not any(swaps(held[i], held[j]) for j in goal):
+            if i not in goal and open_(i):
                 goal.append(i)
         if not goal:
             return None
