@@ -78,8 +78,9 @@ def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
 
 def _names(parameter: str, place: str | None, *, abbreviated: bool) -> bool:
     """Whether a parameter's stem names a place: the same name, or (``abbreviated``) its
-    start (``?f`` for ``?floor``; not ``?curbsrc`` for ``?curb``, a role the place does not
-    name: parking's source and destination curbs would both read as the car's)."""
+    start (``?f`` for ``?floor``). Not a longer name (``?curbsrc`` for ``?curb``): its
+    role is one the place does not name, so in parking's ``(at-curb-num ?car ?curb)`` the
+    source and the destination curb would both read as the car's."""
     if place is None or not parameter:
         return False
     return parameter == place or (abbreviated and place.startswith(parameter))
