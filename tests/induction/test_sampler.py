@@ -749,10 +749,13 @@ def test_with_types_the_place_names_speak_only_where_the_types_leave_a_choice() 
           (:action down :parameters (?from ?to - count)))
         """
     )
-    named = {str(lit.formula()) for lit in signature_named(elevators, elevators.action("board"))}
+
+    def named_in(action: str) -> set[str]:
+        return {str(lit.formula()) for lit in signature_named(elevators, elevators.action(action))}
+
     # Three counts: the names say which is the floor (?f abbreviates ?floor, ?p ?person).
     # (boarded ?p ?lift) is over parameters whose types already say which they are.
-    assert named == {
+    assert named_in("board") == {
         "(passenger-at ?p ?f)",
         "(lift-at ?lift ?f)",
         "(passengers ?lift ?n1)",
@@ -761,12 +764,8 @@ def test_with_types_the_place_names_speak_only_where_the_types_leave_a_choice() 
         "(next ?n2 ?n1)",
     }
     # One count: its type already says it is the floor.
-    assert signature_named(elevators, elevators.action("go")) == frozenset()
-
+    assert named_in("go") == set()
     # A relation named after an action is read by that name alone (up's own prior).
-    def named_in(action: str) -> set[str]:
-        return {str(lit.formula()) for lit in signature_named(elevators, elevators.action(action))}
-
     assert named_in("up") == named_in("down") == set()
     schema = _Schema(elevators, elevators.action("up"), None, [], frozenset())
     prior = {str(lit.formula()): p for lit, p in zip(schema.literals, schema.prior, strict=True)}
