@@ -767,6 +767,21 @@ def test_with_types_the_place_names_speak_only_where_the_types_leave_a_choice() 
     assert named_in("go") == set()
     # A relation named after an action is read by that name alone (up's own prior).
     assert named_in("up") == named_in("down") == set()
+    # A placeholder abbreviates nothing: ?a is no ?agent, ?o no ?other.
+    agents = parse_domain(
+        """
+        (define (domain agents)
+          (:requirements :typing)
+          (:types agent)
+          (:predicates (near ?agent - agent ?other - agent))
+          (:action meet :parameters (?a ?o - agent))
+          (:action greet :parameters (?ag ?oth - agent)))
+        """
+    )
+    assert signature_named(agents, agents.action("meet")) == frozenset()
+    assert {str(lit.formula()) for lit in signature_named(agents, agents.action("greet"))} == {
+        "(near ?ag ?oth)"
+    }
     schema = _Schema(elevators, elevators.action("up"), None, [], frozenset())
     prior = {str(lit.formula()): p for lit, p in zip(schema.literals, schema.prior, strict=True)}
     assert prior["(up ?from ?to)"] == NAMED_PRIOR

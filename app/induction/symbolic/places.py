@@ -68,7 +68,7 @@ def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
             and stem(atom.predicate) not in actions
             and (untyped or shared.intersection(atom.args))
             and all(
-                arg in params and _names(stem(arg), name, abbreviated=not untyped)
+                arg in params and _names(place_name(arg), name, abbreviated=not untyped)
                 for arg, name in zip(atom.args, names, strict=True)
             )
         ):
@@ -76,11 +76,12 @@ def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
     return frozenset(out)
 
 
-def _names(parameter: str, place: str | None, *, abbreviated: bool) -> bool:
+def _names(parameter: str | None, place: str | None, *, abbreviated: bool) -> bool:
     """Whether a parameter's stem names a place: the same name, or (``abbreviated``) its
     start (``?f`` for ``?floor``). Not a longer name (``?curbsrc`` for ``?curb``): its
     role is one the place does not name, so in parking's ``(at-curb-num ?car ?curb)`` the
-    source and the destination curb would both read as the car's."""
+    source and the destination curb would both read as the car's. A placeholder (None:
+    ``?a``, ``?o``) names nothing, not even the start of ``?agent``."""
     if place is None or not parameter:
         return False
     return parameter == place or (abbreviated and place.startswith(parameter))
