@@ -226,6 +226,9 @@ def run_command(
     no_error_prediction: bool = False,
     no_problem_check: bool = False,
     no_hard_evidence: bool = False,
+    no_persistence: Annotated[
+        bool, typer.Option(help="Read hidden atoms only as observed, not from the views around.")
+    ] = False,
     explore_after_goal: Annotated[
         bool, typer.Option(help="Keep learning after the goal is reached, while budgets last.")
     ] = False,
@@ -274,6 +277,7 @@ def run_command(
             error_prediction=not no_error_prediction,
             problem_check=not no_problem_check,
             hard_evidence=not no_hard_evidence,
+            persistence=not no_persistence,
             explore_after_goal=explore_after_goal,
             stepwise_check=stepwise_check,
         )

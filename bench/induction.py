@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 BENCHMARKS = ROOT / "benchmarks" / "pddl"
-ABLATIONS = ("prospection", "error_prediction", "problem_check", "hard_evidence")
+ABLATIONS = ("prospection", "error_prediction", "problem_check", "hard_evidence", "persistence")
 Job = tuple[str, str, dict[str, Any], dict[str, Any]]
 FIELDS = (
     "domain",

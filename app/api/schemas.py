@@ -28,6 +28,7 @@ class Ablations(_Strict):
     error_prediction: bool = True
     problem_check: bool = True
     hard_evidence: bool = True
+    persistence: bool = True  # read hidden atoms from the views around them
 
 
 class Learning(_Strict):

@@ -35,7 +35,7 @@ class VersionLine:
 
 
 TASK_NAME = re.compile(r"\(\s*(?:domain|problem)\s+([^\s()]+)", re.IGNORECASE)
-ABLATIONS = ("prospection", "error_prediction", "problem_check", "hard_evidence")
+ABLATIONS = ("prospection", "error_prediction", "problem_check", "hard_evidence", "persistence")
 
 
 def task_label(job: JobRow) -> str:

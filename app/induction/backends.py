@@ -11,6 +11,7 @@ from collections.abc import Callable, Sequence
 
 from app.envs.base import Environment
 from app.induction.loop import World
+from app.induction.persistence import persistent_views
 from app.induction.state import LoopConfig
 from app.induction.symbolic.errors import SymbolicErrorPredictor
 from app.induction.symbolic.goal import OracleGoalGenerator
@@ -51,6 +52,7 @@ def build_world(
 ) -> World:
     check_proposer(proposer, llm)
     skeleton = env.skeleton()
+    views = persistent_views(skeleton) if config.persistence else None
     if proposer == "symbolic" or llm is None:
         return World(
             env=env,
@@ -61,6 +63,7 @@ def build_world(
             checker=SymbolicProblemChecker(),
             error_predictor=SymbolicErrorPredictor(skeleton),
             semantics=SymbolicSemantics(use_failures=config.error_prediction),
+            views=views,
         )
     from app.induction.llm.errors import LLMErrorPredictor
     from app.induction.llm.goal import LLMGoalGenerator
@@ -79,4 +82,5 @@ def build_world(
         error_predictor=LLMErrorPredictor(caller, skeleton),
         semantics=LLMSemantics(caller, hybrid=proposer == "hybrid"),
         caller=caller,
+        views=views,
     )

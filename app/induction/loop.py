@@ -35,6 +35,7 @@ from app.induction.modules import (
     Trajectory,
     TrajectorySampler,
 )
+from app.induction.persistence import PersistentViews
 from app.induction.state import LoopConfig, LoopState, Phase, Status
 from app.induction.symbolic.problem import with_first_sight
 from app.induction.symbolic.semantics import SemanticsProposal
@@ -61,6 +62,7 @@ class World:
     error_predictor: ErrorPredictor
     semantics: SemanticsGenerator
     cache: dict[tuple[int, object], SemanticsProposal] = field(default_factory=dict)
+    views: PersistentViews | None = None  # hidden atoms read from neighbouring views
     caller: LLMCaller | None = None  # the LLM backends' calls, for the record and the costs
 
 
@@ -148,6 +150,25 @@ def _objects(world: World, problem: Problem) -> dict[str, tuple[str, ...]]:
     return universe(world.skeleton, problem)
 
 
+def evidence(state: LoopState, world: World) -> tuple[Transition, ...]:
+    """The transitions as the modules read them: as observed, or with the views filled
+    in by persistence (the observed ones stay what is stored and audited)."""
+    if world.views is None:
+        return state.transitions
+    return world.views.of(state.transitions)
+
+
+def _successes_seen_later(state: LoopState, world: World) -> int:
+    """How many transitions that changed nothing visible the filled views show to have
+    succeeded."""
+    if world.views is None:
+        return 0
+    read = evidence(state, world)
+    return sum(
+        f.succeeded and not t.succeeded for t, f in zip(state.transitions, read, strict=True)
+    )
+
+
 def proposal_of(state: LoopState, world: World) -> SemanticsProposal:
     """The semantics proposed from every transition so far and the predicted error, computed
     once for each: within a run transitions only grow, so their count identifies them (a
@@ -159,7 +180,7 @@ def proposal_of(state: LoopState, world: World) -> SemanticsProposal:
     key = (len(state.transitions), state.error if reads_error else None)
     if key not in world.cache:
         world.cache[key] = world.semantics.propose(
-            world.skeleton, state.transitions, _objects(world, state.problem), state.error
+            world.skeleton, evidence(state, world), _objects(world, state.problem), state.error
         )
     return world.cache[key]
 
@@ -248,7 +269,7 @@ def _sample(state: LoopState, world: World) -> tuple[LoopState, Record]:
         skeleton=world.skeleton,
         problem=planning_problem(state),
         belief=state.belief,
-        transitions=state.transitions,
+        transitions=evidence(state, world),
         proposal=proposal_of(state, world),
         seed=_rng(state, 1).randrange(2**31),
         prospection=state.config.prospection,
@@ -463,6 +484,9 @@ def _update(state: LoopState, world: World) -> tuple[LoopState, Record]:
         # LLM proposals: why nothing was proposed, and what the hybrid filter dropped.
         **{k: getattr(proposal, k) for k in ("note", "dropped") if getattr(proposal, k, None)},
     }
+    late = _successes_seen_later(state, world)
+    if late:
+        record["successes_seen_later"] = late  # shown only by the views around them
     new = state.evolve(phase=next_phase, belief=belief)
     if next_phase is Phase.DONE:
         new = _finish(new, state.status, state.message)

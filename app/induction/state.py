@@ -57,6 +57,9 @@ class LoopConfig:
     # Stop a trajectory at the first action whose outcome differs from what the believed
     # domain predicts (always on in a reset-free environment, the paper's appendix A).
     stepwise_check: bool = False
+    # Read an atom hidden in one view from the views around it, where no action between
+    # names all its arguments (persistence.py); off for skeletons with quantified effects.
+    persistence: bool = True
 
     def checked(self) -> LoopConfig:
         """This config, if its budgets make sense; else a ValueError naming the option."""

@@ -136,7 +136,7 @@
         if (value !== "") budget[key] = Number(value);
       }
       const ablations = {};
-      for (const key of ["prospection", "error_prediction", "problem_check", "hard_evidence"]) {
+      for (const key of ["prospection", "error_prediction", "problem_check", "hard_evidence", "persistence"]) {
         ablations[key] = form.get(key) === "on";
       }
       const request = {
