@@ -242,6 +242,53 @@ def test_a_literal_hidden_before_every_success_is_not_proposed() -> None:
     assert all(lit.atom.predicate != "r" for lit in hypothesis.kept + hypothesis.ruled_out)
 
 
+def test_a_sure_failure_that_no_kept_literal_explains_blames_what_was_never_seen() -> None:
+    # (r ?x) was hidden at the only success. At t2, (q t2) held and (s t2) was seen not to
+    # come (a sure failure): of what it may have lacked, only (r ?x) is left, false there.
+    seen = Transition(
+        GroundAction("a", ("t1",)),
+        Snapshot(atoms("q t1"), atoms("r t1")),
+        Snapshot(atoms("q t1", "s t1"), atoms("r t1")),
+    )
+    hide_r1 = atoms("r t1")
+    failed = Transition(
+        GroundAction("a", ("t2",)),
+        Snapshot(atoms("q t2"), hide_r1),
+        Snapshot(atoms("q t2"), hide_r1),
+    )
+    action, hypothesis = learned([seen, failed], Capabilities())
+    assert set(action.precondition.parts) == {Atom("q", ("?x",)), Atom("r", ("?x",))}  # type: ignore[union-attr]
+    assert hypothesis.unexplained_failures == 0
+    # Nor where an unseen literal was hidden at the failure: that one may be what it lacked.
+    r_hidden = Transition(
+        GroundAction("a", ("t2",)),
+        Snapshot(atoms("q t2"), hide_r1 | atoms("r t2")),
+        Snapshot(atoms("q t2"), hide_r1),
+    )
+    action, _ = learned([seen, r_hidden], Capabilities())
+    assert action.precondition == And((Atom("q", ("?x",)),))
+    # Not where another view saw (r t1) false, and r never changed: likely false at the
+    # success too, so no precondition (the airport that is no airplane).
+    action, _ = learned([seen, step("t2", atoms("q t2"), atoms("q t2"))], Capabilities())
+    assert action.precondition == And((Atom("q", ("?x",)),))
+    # A failure that may have been a success whose change was hidden blames nothing.
+    doubtful = Transition(
+        GroundAction("a", ("t2",)),
+        Snapshot(atoms("q t2"), hide_r1),
+        Snapshot(atoms("q t2"), hide_r1 | atoms("s t2")),
+    )
+    action, _ = learned([seen, doubtful], Capabilities())
+    assert action.precondition == And((Atom("q", ("?x",)),))
+    # Nor does one where a kept literal was hidden: that one may be what it lacked.
+    hidden_kept = Transition(
+        GroundAction("a", ("t2",)),
+        Snapshot(frozenset(), hide_r1 | atoms("q t2")),
+        Snapshot(frozenset(), hide_r1),
+    )
+    action, _ = learned([seen, hidden_kept], Capabilities())
+    assert action.precondition == And((Atom("q", ("?x",)),))
+
+
 def test_a_constant_atom_is_no_effect_where_the_parameter_atom_explains_the_change() -> None:
     """(held ?x) and (held gem) are one ground atom when ?x is gem: the delete seen then is
     the parameter atom's, not a second unconditional (not (held gem))."""

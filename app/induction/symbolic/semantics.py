@@ -23,7 +23,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
-from app.induction.evidence import Transition, may_be_silent_success
+from app.induction.evidence import Snapshot, Transition, may_be_silent_success
 from app.induction.lifting import (
     Literal,
     action_terms,
@@ -246,6 +246,8 @@ def learn_action(
         return ActionHypothesis(action.name, 0, len(failures))
     candidates = candidate_literals(domain, action, negative=caps.negative, equality=caps.equality)
     kept, ruled_out = _split_by_successes(action, candidates, successes)
+    effects, notes = _learn_effects(domain, action, successes, objects, caps)
+    kept += _unseen_blamed(action, candidates, kept, ruled_out, successes, failures, effects)
     mirrored = _mirror_images(action, kept, mirrors)
     # A failure a positive literal already explains (put, with the object not held) blames
     # no negative one: (not (inreceptacle ?o ?r)) was false there only because the object
@@ -271,7 +273,6 @@ def learn_action(
             unexplained += 1
         elif clause not in precondition:
             precondition.append(clause)
-    effects, notes = _learn_effects(domain, action, successes, objects, caps)
     return ActionHypothesis(
         name=action.name,
         successes=len(successes),
@@ -308,6 +309,68 @@ def _split_by_successes(
         elif True in values:
             kept.append(lit)
     return kept, ruled_out
+
+
+def _unseen_blamed(
+    action: Action,
+    candidates: list[Literal],
+    kept: list[Literal],
+    ruled_out: list[Literal],
+    successes: list[Transition],
+    failures: list[Transition],
+    effects: Sequence[Effect],
+) -> list[Literal]:
+    """Literals hidden before every success that a sure failure blames. A failure where
+    every kept literal was seen to hold, and what a success would surely have left was
+    seen not to be, lacked something; only the literals never seen before a success are
+    left to have been it. Where each of those was seen at the failure (none hidden that
+    might be the one), the ones seen false are kept: masked logistics learned
+    fly-airplane from one success with ``(airplane ?airplane)`` hidden, then flew a truck
+    289 times. Not one likely false at a success: its atom, hidden there, was seen
+    otherwise in another view of this action, and its predicate never changed in them
+    (``(airplane ?loc-to)``: the airport is no airplane). Under a full view no literal is
+    unseen: nothing to do."""
+    unseen = [lit for lit in candidates if lit not in kept and lit not in ruled_out]
+    if not unseen or not failures:
+        return []
+    sure = ActionHypothesis(action.name, 1, 0, effect=tuple(effects))
+    blamed: set[Literal] = set()
+    for failure in failures:
+        b = binding(action, failure.action)
+        before = failure.before
+        if any(literal_value(lit, b, before.true_atoms, before.hidden) is not True for lit in kept):
+            continue  # a kept literal false, or hidden, may be what it lacked
+        values = [literal_value(lit, b, before.true_atoms, before.hidden) for lit in unseen]
+        if None in values or in_doubt(failure, action, sure):
+            continue  # what it lacked may be hidden, or it may have worked unseen
+        blamed.update(lit for lit, value in zip(unseen, values, strict=True) if value is False)
+    if not blamed:
+        return []
+    views = [v for t in (*successes, *failures) for v in (t.before, t.after)]
+    changing = {a.predicate for t in (*successes, *failures) for a in t.shown_changes}
+    return [
+        lit
+        for lit in unseen
+        if lit in blamed
+        and not any(
+            _likely_false(lit, binding(action, s.action), views, changing) for s in successes
+        )
+    ]
+
+
+def _likely_false(
+    literal: Literal, bindings: Mapping[str, str], views: Sequence[Snapshot], changing: set[str]
+) -> bool:
+    """Whether a literal hidden at a success was likely false there: its atom's predicate
+    never changed in ``views``, and some view saw the atom with the other value."""
+    if literal.equality or literal.atom.predicate in changing:
+        return False
+    atom = ground_atom(literal.atom, bindings)
+    for view in views:
+        value = view.value(atom)
+        if value is not None:
+            return value != literal.positive
+    return False
 
 
 def mirrored_predicates(
