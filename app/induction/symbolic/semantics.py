@@ -330,7 +330,8 @@ def _unseen_blamed(
     otherwise in another view of this action, and its predicate never changed in them
     (``(airplane ?loc-to)``: the airport is no airplane). Under a full view no literal is
     unseen: nothing to do."""
-    unseen = [lit for lit in candidates if lit not in kept and lit not in ruled_out]
+    decided = set(kept) | set(ruled_out)
+    unseen = [lit for lit in candidates if lit not in decided]
     if not unseen or not failures:
         return []
     sure = ActionHypothesis(action.name, 1, 0, effect=tuple(effects))
