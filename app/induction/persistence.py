@@ -47,24 +47,29 @@ class PersistentViews:
         self._raw: tuple[Transition, ...] = ()
         self._filled: list[Snapshot] = []
         self._count = 0  # observations in _raw
+        self._read: tuple[Transition, ...] = ()  # what ``of`` returned for _raw
 
     def of(self, transitions: Sequence[Transition]) -> tuple[Transition, ...]:
         transitions = tuple(transitions)
+        same_start = bool(self._raw) and transitions[: len(self._raw)] == self._raw
+        if same_start and len(transitions) == len(self._raw):
+            return self._read  # asked again in the same step (sampler, semantics, record)
         observations, actions, slots = _chain(transitions)
         keep = 0
-        if self._raw and transitions[: len(self._raw)] == self._raw:
+        if same_start:
             # Views more than a window before the old end saw all they will ever see.
             keep = max(0, self._count - self.window - 1)
         filled = self._filled[:keep] + [
             self._fill(observations, actions, k) for k in range(keep, len(observations))
         ]
         self._raw, self._filled, self._count = transitions, filled, len(observations)
-        return tuple(
+        self._read = tuple(
             t
             if filled[b] is t.before and filled[a] is t.after
             else Transition(t.action, filled[b], filled[a])
             for t, (b, a) in zip(transitions, slots, strict=True)
         )
+        return self._read
 
     def _fill(
         self, observations: list[Snapshot], actions: list[GroundAction | None], k: int

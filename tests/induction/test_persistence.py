@@ -103,6 +103,7 @@ def test_the_views_kept_between_calls_are_those_a_fresh_reading_gives() -> None:
         truths.append(set(state))
         current = after
         assert views.of(transitions) == PersistentViews().of(transitions)
+        assert views.of(list(transitions)) == PersistentViews().of(transitions)  # asked again
     filled = views.of(transitions)
     # Every value read is the true one, and many hidden ones were read.
     for t, truth in zip(filled, truths, strict=True):
@@ -127,25 +128,23 @@ def test_skeletons_with_quantified_effects_are_read_as_observed() -> None:
 def test_a_masked_run_records_the_successes_read_later_and_stores_what_it_saw() -> None:
     gripper = Path(__file__).resolve().parents[2] / "benchmarks" / "pddl" / "gripper"
 
-    def run(**changes: Any) -> tuple[list[int], InductionResult]:
-        env = PddlEnvironment.from_text(
+    def masked() -> PddlEnvironment:
+        return PddlEnvironment.from_text(
             (gripper / "domain.pddl").read_text(),
             (gripper / "p01.pddl").read_text(),
             observability="masked",
             seed=1,
         )
-        result = induce(env, LoopConfig(seed=1, max_iterations=60, **changes))
+
+    def run(**changes: Any) -> tuple[list[int], InductionResult]:
+        result = induce(masked(), LoopConfig(seed=1, max_iterations=60, **changes))
         updates = [r for r in result.state.records if r.get("phase") == "update"]
         return [r.get("successes_seen_later", 0) for r in updates], result
 
     late, result = run()
     assert max(late) >= 1
     # What is stored is what was seen: a transition that showed no change stays so.
-    views = persistent_views(
-        PddlEnvironment.from_text(
-            (gripper / "domain.pddl").read_text(), (gripper / "p01.pddl").read_text()
-        ).skeleton()
-    )
+    views = persistent_views(masked().skeleton())
     assert views is not None
     stored = result.state.transitions
     read = views.of(stored)
