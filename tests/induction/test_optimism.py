@@ -16,6 +16,7 @@ from app.induction.symbolic.optimism import (
     optimistic_domain,
     optimistic_task,
     plan_optimistically,
+    unseen_adds,
 )
 from app.induction.symbolic.sampler import SymbolicSampler, plan_with_belief
 from app.induction.symbolic.semantics import propose_semantics
@@ -401,3 +402,64 @@ def test_a_state_seen_of_one_object_only_has_no_kind_to_pair_with() -> None:
     general = optimistic_domain(TAKE, likely, ctx.proposal.hypotheses, history)
     assert general is not None
     assert "opened" not in str(general.action("take").precondition)
+
+
+SERVING = parse_domain(
+    """
+    (define (domain serving)
+      (:requirements :strips :typing)
+      (:types dish kid)
+      (:predicates (ready ?d - dish) (served ?k - kid))
+      (:action serve :parameters (?d - dish ?k - kid)))
+    """
+)
+
+
+def served(dish: str, kid: str, before: set[Atom], hidden: set[Atom] = set()) -> Transition:
+    after = (before - {Atom("ready", (dish,))}) | {Atom("served", (kid,))}
+    return Transition(
+        GroundAction("serve", (dish, kid)),
+        Snapshot(frozenset(before), frozenset(hidden)),
+        Snapshot(frozenset(after)),
+    )
+
+
+def serving_context(first_hidden: bool) -> SamplingContext:
+    """Kid k1 served twice (the second time already served): whether the first serve hid
+    ``(served k1)`` before it decides whether "serve makes served" was ever seen."""
+    k1 = Atom("served", ("k1",))
+    ready = [Atom("ready", (d,)) for d in ("d1", "d2", "d3")]
+    history = [
+        served("d1", "k1", {*ready}, {k1} if first_hidden else set()),
+        served("d2", "k1", {ready[1], ready[2], k1}),
+    ]
+    objects = (
+        *(TypedName(d, ("dish",)) for d in ("d1", "d2", "d3")),
+        *(TypedName(k, ("kid",)) for k in ("k1", "k2")),
+    )
+    problem = Problem("p", "serving", objects, frozenset({ready[2], k1}), Atom("served", ("k2",)))
+    names = {"dish": ("d1", "d2", "d3"), "kid": ("k1", "k2")}
+    return learner_context(SERVING, history, names, problem)
+
+
+def test_a_goal_fact_an_action_may_have_made_unseen_is_its_effect_in_the_optimistic_plan() -> (
+    None
+):
+    ctx = serving_context(first_hidden=True)
+    h = ctx.proposal.hypotheses["serve"] if ctx.proposal else None
+    assert h is not None and "(served ?k)" in {str(lit) for lit in h.kept}  # seen true before
+    assert plan_with_belief(ctx, random.Random(0)) is None  # nothing learned makes served
+    assert unseen_adds(SERVING, SERVING.action("serve"), h, ctx.transitions, {"served"}) == (
+        Atom("served", ("?k",)),
+    )
+    trajectory = plan_optimistically(ctx)
+    # Only what failures proved is required (none here): the plan serves k2 with any dish.
+    assert trajectory is not None and len(trajectory.actions) == 1
+    assert trajectory.actions[0].name == "serve" and trajectory.actions[0].args[1] == "k2"
+
+
+def test_a_goal_fact_seen_before_every_success_is_no_unseen_effect() -> None:
+    ctx = serving_context(first_hidden=False)  # the first serve showed served k1 made
+    h = ctx.proposal.hypotheses["serve"] if ctx.proposal else None
+    assert h is not None
+    assert unseen_adds(SERVING, SERVING.action("serve"), h, ctx.transitions, {"served"}) == ()

@@ -39,13 +39,18 @@ from app.induction.lifting import (
     binding,
     candidate_literals,
     false_before,
+    ground_atom,
     literal_value,
 )
 from app.induction.modules import PlannerTally, SamplingContext, Trajectory
+from app.induction.symbolic.approach import effect_leaves
+from app.induction.symbolic.names import result_slots
 from app.induction.symbolic.semantics import ActionHypothesis, Capabilities, in_doubt
 from app.pddl.checks import TOTAL_COST
+from app.pddl.evaluation import conjuncts
 from app.pddl.model import (
     Action,
+    Add,
     And,
     AndEffect,
     Atom,
@@ -101,11 +106,14 @@ def optimistic_domain(
     hypotheses: Mapping[str, ActionHypothesis],
     transitions: Sequence[Transition],
     gates: Gates | None = None,
+    wanted: frozenset[str] = frozenset(),
 ) -> Domain | None:
     """The believed domain with each learned action's unconfirmed precondition literals
     replaced by what its failures require; the actions never seen to succeed left out.
     None when it is the believed domain itself (nothing to be optimistic about).
-    ``gates``: :func:`kind_gates` of ``transitions``, when the caller has it already."""
+    ``gates``: :func:`kind_gates` of ``transitions``, when the caller has it already.
+    ``wanted``: goal predicates no learned action makes; an action that may have made one
+    unseen (see :func:`unseen_adds`) makes it here."""
     actions: dict[str, Action] = {}
     relaxed = False
     disjunctive = Capabilities.of(skeleton).disjunctive
@@ -120,12 +128,73 @@ def optimistic_domain(
         believed = likely.action(action.name)
         clauses = _clauses(action, h.kept, transitions)
         general, changed = _most_general(believed, h, clauses, disjunctive, gates)
+        made = unseen_adds(skeleton, action, h, transitions, wanted)
+        if made:
+            parts = (general.effect, *(Add(atom) for atom in made))
+            general, changed = replace(general, effect=AndEffect(parts)), True
         actions[action.name] = general
         relaxed = relaxed or changed
     if not relaxed:
         return None
     domain = to_domain(skeleton, actions)
     return replace(domain, actions=tuple(a for a in domain.actions if a.name in actions))
+
+
+def unseen_adds(
+    skeleton: Domain,
+    action: Action,
+    h: ActionHypothesis,
+    transitions: Sequence[Transition],
+    wanted: frozenset[str],
+) -> tuple[Atom, ...]:
+    """The ``wanted`` facts over the action's arguments that its successes may have made
+    unseen, where its name says it makes them (names.py): hidden before a success and
+    true after it, and never seen false after one. Masked childsnack's first serve hid
+    ``(served child3)`` before it, and the next ones served that child again: "served"
+    looked needed and never made, and the goal stayed out of reach for 400 steps. A plan
+    that counts on the effect tests it. Without the name, any fact that merely stayed
+    true counted (newspapers' moves "made" a place satisfied), and the optimistic plans
+    it allowed cost masked newspapers its goal. (Under a full view nothing is hidden, so
+    nothing is added.)"""
+    if not wanted:
+        return ()
+    named = set(result_slots(skeleton, action))
+    if not named:
+        return ()
+    index = {p.name: i for i, p in enumerate(action.parameters)}
+    successes = [t for t in transitions if t.succeeded and t.action.name == action.name]
+    leaves = effect_leaves(AndEffect(h.effect), conditional=False)
+    made = {leaf.atom for leaf in leaves if isinstance(leaf, Add)}
+    out = []
+    for lit in candidate_literals(skeleton, action, negative=False, equality=False):
+        atom = lit.atom
+        if atom.predicate not in wanted or atom in made or not all(a in index for a in atom.args):
+            continue
+        if (atom.predicate, tuple(index[a] for a in atom.args)) not in named:
+            continue
+        seen = [  # (before, after) at each success: True, False or None (hidden)
+            (t.before.value(g), t.after.value(g))
+            for t in successes
+            for g in (ground_atom(atom, binding(action, t.action)),)
+        ]
+        if all(after is not False for _, after in seen) and (None, True) in seen:
+            out.append(atom)
+    return tuple(out)
+
+
+def unmade_goal_predicates(
+    problem: Problem, hypotheses: Mapping[str, ActionHypothesis]
+) -> frozenset[str]:
+    """The predicates of the goal's atoms that no learned action makes."""
+    made = {
+        leaf.atom.predicate
+        for h in hypotheses.values()
+        if h.known
+        for leaf in effect_leaves(AndEffect(h.effect), conditional=False)
+        if isinstance(leaf, Add)
+    }
+    goal = {part.predicate for part in conjuncts(problem.goal) if isinstance(part, Atom)}
+    return frozenset(goal - made)
 
 
 def _clauses(
@@ -504,7 +573,10 @@ def plan_optimistically(
     else:
         # Elsewhere the relaxed copies cost the 30-domain sweep two goals (parking ran into
         # its wall on the slower planner calls; childsnack took another path), gaining none.
-        general = optimistic_domain(context.skeleton, likely, hypotheses, context.transitions)
+        wanted = unmade_goal_predicates(context.problem, hypotheses)
+        general = optimistic_domain(
+            context.skeleton, likely, hypotheses, context.transitions, wanted=wanted
+        )
         task = None if general is None else OptimisticTask(general, context.problem, _same(general))
         search, timeout_s = DEFAULT_SEARCH, context.planner_timeout_s
         note = "planned with only the preconditions failures proved"
