@@ -415,11 +415,13 @@ SERVING = parse_domain(
 )
 
 
-def served(dish: str, kid: str, before: set[Atom], hidden: set[Atom] = set()) -> Transition:
+def served(
+    dish: str, kid: str, before: set[Atom], hidden: frozenset[Atom] = frozenset()
+) -> Transition:
     after = (before - {Atom("ready", (dish,))}) | {Atom("served", (kid,))}
     return Transition(
         GroundAction("serve", (dish, kid)),
-        Snapshot(frozenset(before), frozenset(hidden)),
+        Snapshot(frozenset(before), hidden),
         Snapshot(frozenset(after)),
     )
 
@@ -430,7 +432,7 @@ def serving_context(first_hidden: bool) -> SamplingContext:
     k1 = Atom("served", ("k1",))
     ready = [Atom("ready", (d,)) for d in ("d1", "d2", "d3")]
     history = [
-        served("d1", "k1", {*ready}, {k1} if first_hidden else set()),
+        served("d1", "k1", {*ready}, frozenset({k1}) if first_hidden else frozenset()),
         served("d2", "k1", {ready[1], ready[2], k1}),
     ]
     objects = (
@@ -442,9 +444,7 @@ def serving_context(first_hidden: bool) -> SamplingContext:
     return learner_context(SERVING, history, names, problem)
 
 
-def test_a_goal_fact_an_action_may_have_made_unseen_is_its_effect_in_the_optimistic_plan() -> (
-    None
-):
+def test_a_goal_fact_an_action_may_have_made_unseen_is_its_effect_in_the_optimistic_plan() -> None:
     ctx = serving_context(first_hidden=True)
     h = ctx.proposal.hypotheses["serve"] if ctx.proposal else None
     assert h is not None and "(served ?k)" in {str(lit) for lit in h.kept}  # seen true before
