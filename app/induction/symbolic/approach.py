@@ -103,8 +103,8 @@ def effect_leaves(effect: Effect, *, conditional: bool = True) -> list[Add | Del
     return []
 
 
-def added_atoms(effect: Effect) -> list[Atom]:
-    return [e.atom for e in effect_leaves(effect) if isinstance(e, Add)]
+def added_atoms(effect: Effect, *, conditional: bool = True) -> list[Atom]:
+    return [e.atom for e in effect_leaves(effect, conditional=conditional) if isinstance(e, Add)]
 
 
 def deleted_atoms(effect: Effect) -> list[Atom]:

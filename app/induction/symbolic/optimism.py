@@ -43,7 +43,7 @@ from app.induction.lifting import (
     literal_value,
 )
 from app.induction.modules import PlannerTally, SamplingContext, Trajectory
-from app.induction.symbolic.approach import effect_leaves
+from app.induction.symbolic.approach import added_atoms
 from app.induction.symbolic.names import result_slots
 from app.induction.symbolic.semantics import ActionHypothesis, Capabilities, in_doubt
 from app.pddl.checks import TOTAL_COST
@@ -163,8 +163,7 @@ def unseen_adds(
         return ()
     index = {p.name: i for i, p in enumerate(action.parameters)}
     successes = [t for t in transitions if t.succeeded and t.action.name == action.name]
-    leaves = effect_leaves(AndEffect(h.effect), conditional=False)
-    made = {leaf.atom for leaf in leaves if isinstance(leaf, Add)}
+    made = set(added_atoms(AndEffect(h.effect), conditional=False))
     out = []
     for lit in candidate_literals(skeleton, action, negative=False, equality=False):
         atom = lit.atom
@@ -187,11 +186,10 @@ def unmade_goal_predicates(
 ) -> frozenset[str]:
     """The predicates of the goal's atoms that no learned action makes."""
     made = {
-        leaf.atom.predicate
+        atom.predicate
         for h in hypotheses.values()
         if h.known
-        for leaf in effect_leaves(AndEffect(h.effect), conditional=False)
-        if isinstance(leaf, Add)
+        for atom in added_atoms(AndEffect(h.effect), conditional=False)
     }
     goal = {part.predicate for part in conjuncts(problem.goal) if isinstance(part, Atom)}
     return frozenset(goal - made)

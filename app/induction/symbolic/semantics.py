@@ -349,13 +349,11 @@ def _unseen_blamed(
         return []
     views = [v for t in (*successes, *failures) for v in (t.before, t.after)]
     changing = {a.predicate for t in (*successes, *failures) for a in t.shown_changes}
+    at_successes = [binding(action, s.action) for s in successes]
     return [
         lit
         for lit in unseen
-        if lit in blamed
-        and not any(
-            _likely_false(lit, binding(action, s.action), views, changing) for s in successes
-        )
+        if lit in blamed and not any(_likely_false(lit, b, views, changing) for b in at_successes)
     ]
 
 
