@@ -235,6 +235,10 @@ def run_command(
     stepwise_check: Annotated[
         bool, typer.Option(help="Stop a plan at the first outcome the model did not predict.")
     ] = False,
+    no_guess: Annotated[
+        bool,
+        typer.Option(help="Report actions never seen to work empty, not guessed from names."),
+    ] = False,
     observability: Annotated[str | None, typer.Option(help="full or masked.")] = None,
     llm_base_url: Annotated[
         str | None, typer.Option(help="OpenAI-compatible server, e.g. http://host:8000/v1.")
@@ -280,6 +284,7 @@ def run_command(
             persistence=not no_persistence,
             explore_after_goal=explore_after_goal,
             stepwise_check=stepwise_check,
+            guess_untried=not no_guess,
         )
         llm = None
         if llm_base_url or llm_model:

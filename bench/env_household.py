@@ -48,6 +48,8 @@ def run(seed: int, config: LoopConfig, observability: str) -> dict[str, Any]:
         "task": env.task_text,
         "status": summary["status"],
         "f1": summary["f1"] or 0.0,
+        "learned_f1": summary["learned_f1"] or 0.0,  # without the guesses (guess.py)
+        "guessed": len(summary["guessed"]),
         "sr": summary["measures"]["sr"],
         "gc": summary["measures"]["gc"],
         "nes": summary["nes"],
@@ -96,27 +98,31 @@ def write(args: argparse.Namespace, rows: dict[str, list[dict[str, Any]]]) -> No
         f"each run capped at {args.steps} steps, {args.iterations} iterations, "
         f"{args.wall:.0f} s (the machine was shared with other jobs).",
         "",
-        "| setting | runs | mean F1 | SR | GC | mean NES | mean NR | paper (GPT-4o) | target |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| setting | runs | mean F1 | F1 of the learned actions alone | SR | GC | mean NES "
+        "| mean NR | paper (GPT-4o) | target |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, group in rows.items():
         label = "full loop" if name == "full" else f"{name}=False"
         target = "F1 >= 91, SR >= 74" if name == "full" else ""
         lines.append(
             f"| {label} | {len(group)} | {100 * mean(group, 'f1'):.1f} | "
-            f"{100 * mean(group, 'sr'):.1f} | {100 * mean(group, 'gc'):.1f} | "
+            f"{100 * mean(group, 'learned_f1'):.1f} | {100 * mean(group, 'sr'):.1f} | "
+            f"{100 * mean(group, 'gc'):.1f} | "
             f"{mean(group, 'nes'):.1f} | {mean(group, 'nr'):.1f} | {PAPER[name]} | {target} |"
         )
     lines += [
         "",
-        "| setting | seed | template | task | status | F1 | SR | GC | NES | NR | wall s |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| setting | seed | template | task | status | F1 | learned F1 | guessed | SR | GC | NES "
+        "| NR | wall s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, group in rows.items():
         for r in group:
             lines.append(
                 f"| {name} | {r['seed']} | {r['template']} | {r['task']} | {r['status']} | "
-                f"{100 * r['f1']:.1f} | {r['sr']:.0f} | {100 * r['gc']:.0f} | {r['nes']} | "
+                f"{100 * r['f1']:.1f} | {100 * r['learned_f1']:.1f} | {r['guessed']} | "
+                f"{r['sr']:.0f} | {100 * r['gc']:.0f} | {r['nes']} | "
                 f"{r['nr']} | {r['wall_s']:.0f} |"
             )
     out = ROOT / args.out

@@ -52,6 +52,8 @@ FIELDS = (
     "iterations",
     "wall_s",
     "goal_nes",
+    "learned_f1",
+    "guessed",
 )
 
 
@@ -86,6 +88,8 @@ def run_one(job: Job) -> dict[str, Any]:
             "iterations": 0,
             "wall_s": round(time.monotonic() - started, 1),
             "goal_nes": None,
+            "learned_f1": 0.0,
+            "guessed": 0,
         }
     return {
         "domain": domain,
@@ -101,6 +105,10 @@ def run_one(job: Job) -> dict[str, Any]:
         "iterations": summary["iterations"],
         "wall_s": round(summary["wall_s"], 1),
         "goal_nes": summary["goal_nes"],
+        # The F1 above scores guesses at the actions never seen to work (guess.py); this
+        # one scores only what was learned, and ``guessed`` counts the guessed actions.
+        "learned_f1": summary["learned_f1"] or 0.0,
+        "guessed": len(summary["guessed"]),
     }
 
 
@@ -147,8 +155,9 @@ def table(rows: list[dict[str, Any]]) -> list[str]:
 def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
     """Per setting, over all its runs (every domain, every seed)."""
     lines = [
-        "| setting | runs | mean F1 | goal reached | mean NES | mean NR | mean NES to the goal |",
-        "|---|---|---|---|---|---|---|",
+        "| setting | runs | mean F1 | goal reached | mean NES | mean NR | mean NES to the goal "
+        "| mean F1 of the learned actions alone |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for setting in dict.fromkeys(r["setting"] for r in rows):
         group = [r for r in rows if r["setting"] == setting]
@@ -157,7 +166,8 @@ def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
             f"{sum(r['goal'] for r in group)}/{len(group)} "
             f"({sum(r['goal'] for r in group) / len(group):.0%}) | "
             f"{statistics.mean(r['nes'] for r in group):.1f} | "
-            f"{statistics.mean(r['nr'] for r in group):.2f} | {goal_nes_text(group)} |"
+            f"{statistics.mean(r['nr'] for r in group):.2f} | {goal_nes_text(group)} | "
+            f"{statistics.mean(r['learned_f1'] for r in group):.3f} |"
         )
     return lines
 
@@ -272,6 +282,9 @@ def recorded_rows(paths: list[Path], parser: argparse.ArgumentParser) -> list[di
                             "goal": raw["goal"] == "True",
                             **{f: float(raw[f]) for f in ("f1", "precision", "recall", "wall_s")},
                             **{f: int(raw[f]) for f in ("nes", "nr", "iterations")},
+                            # Rows from before guessing: every action there was learned.
+                            "learned_f1": float(raw.get("learned_f1") or raw["f1"]),
+                            "guessed": int(raw.get("guessed") or 0),
                             # Rows from before the column: those runs stopped at the goal.
                             "goal_nes": int(raw["goal_nes"])
                             if raw.get("goal_nes")

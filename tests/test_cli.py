@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from app.pddl.model import TRUE
+from app.pddl.parser import parse_domain
 from tests.conftest import BENCHMARKS
 
 BLOCKS = BENCHMARKS / "blocksworld"
@@ -184,6 +186,18 @@ def test_run_says_what_the_data_could_not_decide() -> None:
     run = psalmv("run", "--domain", tpp / "domain.pddl", "--problem", tpp / "p01.pddl")
     assert run.returncode == 0, run.stderr
     assert "one object in every success of load: ?l1 = ?l3, ?l2 = ?l4" in run.stdout
+
+
+def test_run_reports_its_guesses_apart_and_no_guess_leaves_them_out() -> None:
+    home = ("run", "--env", "household", "--opt", "seed=0", "--max-steps", "200", "--json")
+    guessing, plain = psalmv(*home), psalmv(*home, "--no-guess")
+    assert guessing.returncode == 0 and plain.returncode == 0, guessing.stderr + plain.stderr
+    guessed, learned = json.loads(guessing.stdout), json.loads(plain.stdout)
+    assert "cleanobject" in guessed["guessed"] and learned["guessed"] == []
+    assert guessed["learned_f1"] == learned["f1"] == learned["learned_f1"] < guessed["f1"]
+    assert guessed["plan"] == learned["plan"] and guessed["nes"] == learned["nes"]
+    clean = [parse_domain(out["domain_pddl"]).action("cleanobject") for out in (guessed, learned)]
+    assert clean[0].precondition != TRUE and clean[1] == clean[1].skeleton()
 
 
 def test_run_bad_inputs_are_clear_errors(tmp_path: Path) -> None:

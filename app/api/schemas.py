@@ -32,10 +32,12 @@ class Ablations(_Strict):
 
 
 class Learning(_Strict):
-    """How the loop goes on past the paper's defaults (both off: the paper's loop)."""
+    """How the loop goes on past the paper's defaults (the first two off: the paper's loop;
+    the guess changes only the reported domain)."""
 
     explore_after_goal: bool = False  # keep learning once the goal is reached
     stepwise_check: bool = False  # stop a plan at the first unpredicted outcome
+    guess_untried: bool = True  # report a guess for actions never seen to work (not planned)
 
 
 class LLMRequest(_Strict):

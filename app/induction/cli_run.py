@@ -11,7 +11,7 @@ from typing import Any
 from app.envs import make_environment
 from app.envs.base import Environment
 from app.induction.backends import Examples, check_proposer
-from app.induction.loop import Record, World, believed_domain
+from app.induction.loop import Record, World, reported_domain
 from app.induction.runner import InductionResult, evaluate, induce
 from app.induction.state import LoopConfig, LoopState, Phase
 from app.llm.client import LLMConfig
@@ -107,7 +107,7 @@ class _Progress:
     def __call__(self, state: LoopState, record: Record, world: World) -> None:
         if record.get("phase") != str(Phase.UPDATE):
             return
-        report = evaluate(self.env, believed_domain(state, world))
+        report = evaluate(self.env, reported_domain(state, world)[0])
         f1 = f"  F1 {report.f1:.3f}" if report else ""
         self.echo(f"iteration {state.iteration:3d}  NES {state.nes:4d}  NR {state.nr:2d}{f1}")
 
@@ -127,6 +127,13 @@ def _final(echo: Callable[[str], None], result: InductionResult, summary: dict[s
         + f"; {summary['wall_s']:.1f} s"
     )
     echo(f"goal: {summary['goal_source']}")
+    if summary["guessed"]:
+        learned = summary["learned_f1"]
+        echo(
+            "guessed from the names and the learned actions, never seen to work: "
+            + ", ".join(summary["guessed"])
+            + (f" (F1 without the guesses {learned:.3f})" if learned is not None else "")
+        )
     # What the data could not decide, so that a reader of the domain knows what to doubt.
     for name, literals in summary["never_seen_false"].items():
         echo(f"never seen false before {name}: {', '.join(literals)}")

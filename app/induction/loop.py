@@ -37,6 +37,7 @@ from app.induction.modules import (
 )
 from app.induction.persistence import PersistentViews
 from app.induction.state import LoopConfig, LoopState, Phase, Status
+from app.induction.symbolic.guess import guessed_actions
 from app.induction.symbolic.problem import with_first_sight
 from app.induction.symbolic.semantics import SemanticsProposal
 from app.llm.calls import LLMCaller
@@ -193,6 +194,17 @@ def planning_problem(state: LoopState) -> Problem:
 def believed_domain(state: LoopState, world: World) -> Domain:
     assert state.belief is not None
     return to_domain(world.skeleton, state.belief.most_likely())
+
+
+def reported_domain(state: LoopState, world: World) -> tuple[Domain, tuple[str, ...]]:
+    """The domain a run reports (and is scored on): the believed one, with a guess for each
+    action it learned nothing of, where the config asks for one; and the guessed actions'
+    names. The loop itself plans only with the believed domain."""
+    believed = believed_domain(state, world)
+    if not state.config.guess_untried:
+        return believed, ()
+    guesses = guessed_actions(believed)
+    return to_domain(believed, guesses), tuple(sorted(guesses))
 
 
 def _apply_effects(

@@ -12,7 +12,15 @@ from typing import Any
 
 from app.envs.base import Environment
 from app.induction.backends import Examples, build_world
-from app.induction.loop import Record, World, believed_domain, proposal_of, run, start
+from app.induction.loop import (
+    Record,
+    World,
+    believed_domain,
+    proposal_of,
+    reported_domain,
+    run,
+    start,
+)
 from app.induction.state import LoopConfig, LoopState, Status
 from app.induction.symbolic.semantics import never_seen_false, one_object_parameters
 from app.llm.calls import totals
@@ -33,6 +41,8 @@ class InductionResult:
     one_object: dict[str, list[list[str]]] = field(default_factory=dict)  # never told apart
     llm: dict[str, Any] = field(default_factory=lambda: totals(()))  # calls, tokens, latency
     measures: dict[str, float] = field(default_factory=dict)  # the environment's own (GC ...)
+    guessed: tuple[str, ...] = ()  # actions never seen to work, reported as guessed (guess.py)
+    learned_f1: F1Report | None = None  # the believed domain's, without the guesses
 
     @property
     def goal_reached(self) -> bool:
@@ -44,6 +54,8 @@ class InductionResult:
             "status": str(s.status),
             "goal_reached": self.goal_reached,
             "f1": self.f1.f1 if self.f1 else None,
+            "learned_f1": self.learned_f1.f1 if self.learned_f1 else None,
+            "guessed": list(self.guessed),
             "precision": self.f1.precision if self.f1 else None,
             "recall": self.f1.recall if self.f1 else None,
             "nr": s.nr,
@@ -82,14 +94,18 @@ def induce(
 def summarise(state: LoopState, world: World, env: Environment) -> InductionResult:
     started = state.belief is not None and state.problem is not None
     # A run that failed in its first step (say, no usable goal) has learned nothing.
-    domain = believed_domain(state, world) if started else world.skeleton
+    believed = believed_domain(state, world) if started else world.skeleton
+    domain, guessed = reported_domain(state, world) if started else (world.skeleton, ())
     problem = state.problem or Problem("inferred", world.skeleton.name, (), frozenset(), TRUE)
+    f1 = evaluate(env, domain)
     return InductionResult(
         state=state,
         domain=domain,
         problem=problem,
         plan=successful_since_reset(state),
-        f1=evaluate(env, domain),
+        f1=f1,
+        guessed=guessed,
+        learned_f1=evaluate(env, believed) if guessed else f1,
         never_seen_false=never_seen_false(
             world.skeleton, proposal_of(state, world), state.transitions
         )

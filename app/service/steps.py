@@ -37,7 +37,7 @@ from app.db.repositories import (
     Versions,
 )
 from app.induction.evidence import Transition
-from app.induction.loop import Record, advance, believed_domain, start
+from app.induction.loop import Record, advance, reported_domain, start
 from app.induction.runner import evaluate, summarise
 from app.induction.state import LoopConfig, LoopState, Phase, Status
 from app.llm.client import LLMConfig
@@ -321,8 +321,12 @@ def _store_artifacts(
             if phase is Phase.INIT
             else f"belief update after {len(after.transitions)} executed actions"
         )
-        text = write_domain(believed_domain(after, run.world))
-        versions.record(DomainVersionRow, job_id, text, reason, after.iteration, step_id)
+        domain, guessed = reported_domain(after, run.world)
+        if guessed:
+            reason += "; guessed, never seen to work: " + ", ".join(guessed)
+        versions.record(
+            DomainVersionRow, job_id, write_domain(domain), reason, after.iteration, step_id
+        )
     if after.problem is not None and after.problem != before.problem:
         reason = {
             Phase.INIT: "problem file from the first observation",
@@ -345,7 +349,7 @@ def _store_artifacts(
 
 def _f1(run: Run, state: LoopState) -> F1Report | None:
     """The current belief against the ground truth (evaluation only, never the learner's)."""
-    return evaluate(run.env, believed_domain(state, run.world))
+    return evaluate(run.env, reported_domain(state, run.world)[0])
 
 
 def _metrics(

@@ -172,7 +172,10 @@ def test_learning_options_reach_the_loop_config() -> None:
     )
     config = _spec(body, Settings()).config
     assert config.explore_after_goal and config.stepwise_check
-    assert not _spec(JobRequest.model_validate(job_body()), Settings()).config.stepwise_check
+    default = _spec(JobRequest.model_validate(job_body()), Settings()).config
+    assert not default.stepwise_check and default.guess_untried
+    no_guess = JobRequest.model_validate(job_body(learning={"guess_untried": False}))
+    assert not _spec(no_guess, Settings()).config.guess_untried
 
 
 def test_unknown_ids_are_404(api: TestClient) -> None:

@@ -102,8 +102,27 @@ def result_slots(domain: Domain, action: Action) -> tuple[tuple[str, tuple[int, 
     """Each result predicate with each way its types fit (the parameter positions it
     reads), to tell which groundings would make a goal atom. An ambiguous fit is kept:
     either of the two items a slice names may be the one sliced."""
+    return named_slots(domain, action, capability=False)
+
+
+@functools.lru_cache(maxsize=512)
+def named_slots(
+    domain: Domain, action: Action, *, capability: bool
+) -> tuple[tuple[str, tuple[int, ...]], ...]:
+    """Each capability (or result) predicate with each way its types fit."""
     return tuple(
         (predicate.name, fit)
-        for predicate in _named(domain, action, capability=False)
+        for predicate in _named(domain, action, capability=capability)
         for fit in _fits(domain, action, predicate)
+    )
+
+
+@functools.lru_cache(maxsize=64)
+def named_predicates(domain: Domain) -> frozenset[str]:
+    """The predicates some action's name reads as its capability or its result."""
+    return frozenset(
+        predicate.name
+        for action in domain.actions
+        for capability in (True, False)
+        for predicate in _named(domain, action, capability=capability)
     )

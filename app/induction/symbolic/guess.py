@@ -1,0 +1,181 @@
+"""A guess at the actions the run never saw work, for the domain it reports.
+
+A run stops at the goal, so the actions its plan did not need are never seen to succeed,
+and learning from transitions says nothing about them: left empty, each would be reported
+as an action that applies anywhere and does nothing, which is wrong. An LLM proposer fills
+them in from commonsense; this reads what the skeleton and the learned actions say:
+
+- the action's names (see names.py): ``CleanObject`` needs something ``cleanable``
+  (a precondition) and makes it ``isClean`` (an add effect, and, where the skeleton allows
+  negative preconditions, ``(not (isClean ?o))`` as a precondition: making what already
+  holds is rarely what an action is for);
+- the situation every learned action shares: a precondition pattern over parameter types,
+  as ``(atLocation agent location)``, that every learned action able to state it states,
+  with at least two of them, is lent where it fits the untried action's parameters in
+  exactly one way. A predicate named as some action's capability or result is lent only by
+  its name (a learned pickup's coincidental ``(heatable ?o)`` says nothing about cleaning).
+
+Untyped skeletons yield little: a pattern must fit one way. The guess is reported as such
+and never planned with: the loop plans with what it learned (see ``reported_domain``).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Iterable
+from itertools import permutations
+
+from app.induction.lifting import Literal
+from app.induction.symbolic.approach import effect_leaves
+from app.induction.symbolic.names import named_predicates, named_slots
+from app.induction.symbolic.semantics import Capabilities
+from app.pddl.model import (
+    Action,
+    Add,
+    And,
+    AndEffect,
+    Atom,
+    Delete,
+    Domain,
+    Formula,
+    Not,
+    is_variable,
+)
+
+MIN_SHARERS = 2  # learned actions stating a pattern before it counts as shared
+
+# A literal's shape over types: its sign, predicate, and per place a parameter's types or
+# a constant's name.
+Slot = tuple[str, ...] | str
+Pattern = tuple[bool, str, tuple[Slot, ...]]
+
+
+def learned_nothing(action: Action) -> bool:
+    """Whether the believed action is still the skeleton's: no precondition, no effect."""
+    return not _conjuncts(action.precondition) and not effect_leaves(action.effect)
+
+
+def guessed_actions(domain: Domain) -> dict[str, Action]:
+    """The guessed semantics of each action of ``domain`` (a believed domain) that learned
+    nothing, where there is anything to guess."""
+    learned = [a for a in domain.actions if not learned_nothing(a)]
+    named = named_predicates(domain)
+    shared = [p for p in _shared_patterns(learned, _preconditions) if p[1] not in named]
+    shared_effects = [p for p in _shared_patterns(learned, _effect_literals) if p[1] not in named]
+    negative = Capabilities.of(domain).negative
+    out: dict[str, Action] = {}
+    for action in domain.actions:
+        if not learned_nothing(action):
+            continue
+        precondition: set[Literal] = set()
+        effect: list[Add | Delete] = []
+        for predicate, fit in _one_fit(domain, action, capability=True):
+            precondition.add(Literal(Atom(predicate, _names(action, fit))))
+        for predicate, fit in _one_fit(domain, action, capability=False):
+            atom = Atom(predicate, _names(action, fit))
+            effect.append(Add(atom))
+            if negative:
+                precondition.add(Literal(atom, positive=False))
+        for pattern in shared:
+            literal = _fitted(pattern, action)
+            if literal is not None:
+                precondition.add(literal)
+        for pattern in shared_effects:
+            literal = _fitted(pattern, action)
+            if literal is not None:
+                leaf = Add(literal.atom) if literal.positive else Delete(literal.atom)
+                if leaf not in effect:
+                    effect.append(leaf)
+        if precondition or effect:
+            ordered = sorted(precondition, key=str)
+            parts = tuple(lit.formula() for lit in ordered)
+            out[action.name] = Action(
+                action.name, action.parameters, And(parts), AndEffect(tuple(effect))
+            )
+    return out
+
+
+def _one_fit(
+    domain: Domain, action: Action, *, capability: bool
+) -> list[tuple[str, tuple[int, ...]]]:
+    """The named predicates that fit the action's parameters one way, or one way with
+    exactly their declared types (ALFRED's ``(isClean ?o - object)`` fits every parameter
+    under the root type ``object``, and only ``?o`` is declared an ``object``)."""
+    fits: dict[str, list[tuple[int, ...]]] = {}
+    for predicate, fit in named_slots(domain, action, capability=capability):
+        fits.setdefault(predicate, []).append(fit)
+    out = []
+    for predicate, options in fits.items():
+        declared = [p.types for p in domain.predicate(predicate).parameters]
+        if len(options) > 1:
+            options = [
+                fit
+                for fit in options
+                if all(action.parameters[i].types == t for i, t in zip(fit, declared, strict=True))
+            ]
+        if len(options) == 1:
+            out.append((predicate, options[0]))
+    return out
+
+
+def _names(action: Action, fit: tuple[int, ...]) -> tuple[str, ...]:
+    return tuple(action.parameters[i].name for i in fit)
+
+
+def _conjuncts(formula: Formula) -> tuple[Formula, ...]:
+    return formula.parts if isinstance(formula, And) else (formula,)
+
+
+def _preconditions(action: Action) -> Iterable[Literal]:
+    """The plain literals among a precondition's conjuncts (clauses are not lent)."""
+    for part in _conjuncts(action.precondition):
+        if isinstance(part, Atom):
+            yield Literal(part)
+        elif isinstance(part, Not) and isinstance(part.arg, Atom):
+            yield Literal(part.arg, positive=False)
+
+
+def _pattern(literal: Literal, action: Action) -> Pattern:
+    types = {p.name: p.types for p in action.parameters}
+    slots = tuple(types.get(arg, arg) if is_variable(arg) else arg for arg in literal.atom.args)
+    return (literal.positive, literal.atom.predicate, slots)
+
+
+def _effect_literals(action: Action) -> Iterable[Literal]:
+    """The unconditional effects, an add as a positive literal, a delete as a negative one."""
+    for leaf in effect_leaves(action.effect, conditional=False):
+        yield Literal(leaf.atom, positive=isinstance(leaf, Add))
+
+
+def _shared_patterns(
+    learned: list[Action], read: Callable[[Action], Iterable[Literal]]
+) -> list[Pattern]:
+    """The patterns stated by every learned action that could state them (at least two)."""
+    stated: Counter[Pattern] = Counter()
+    for action in learned:
+        stated.update({_pattern(lit, action) for lit in read(action)})
+    shared = []
+    for pattern, count in stated.items():
+        able = sum(1 for action in learned if _fillings(pattern, action))
+        if count >= MIN_SHARERS and count == able:
+            shared.append(pattern)
+    return sorted(shared, key=repr)
+
+
+def _fillings(pattern: Pattern, action: Action) -> list[tuple[str, ...]]:
+    """Each way to fill the pattern's typed places with distinct parameters of exactly
+    those types (constants stay)."""
+    variable_slots = [s for s in pattern[2] if isinstance(s, tuple)]
+    found = []
+    for chosen in permutations(action.parameters, len(variable_slots)):
+        if all(p.types == s for p, s in zip(chosen, variable_slots, strict=True)):
+            names = iter(p.name for p in chosen)
+            found.append(tuple(next(names) if isinstance(s, tuple) else s for s in pattern[2]))
+    return found
+
+
+def _fitted(pattern: Pattern, action: Action) -> Literal | None:
+    fills = _fillings(pattern, action)
+    if len(fills) != 1:
+        return None
+    return Literal(Atom(pattern[1], fills[0]), positive=pattern[0])

@@ -1,0 +1,142 @@
+"""The guess reported for actions never seen to work (guess.py): read from the skeleton's
+names and the preconditions every learned action shares, and never planned with."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from app.envs import make_environment
+from app.induction.runner import induce
+from app.induction.state import LoopConfig
+from app.induction.symbolic.guess import guessed_actions, learned_nothing
+from app.pddl.model import Add, And, AndEffect, Atom, Domain
+from app.pddl.parser import parse_domain
+from app.pddl.writer import write_action
+
+LEARNED = ("gotolocation", "openobject", "closeobject", "pickupobject", "putobject")
+
+
+def household_truth() -> Domain:
+    return make_environment("household", {"seed": 0}).ground_truth().domain
+
+
+def with_learned(truth: Domain, learned: tuple[str, ...]) -> Domain:
+    """The truth, with every action outside ``learned`` reduced to its signature."""
+    actions = tuple(a if a.name in learned else a.skeleton() for a in truth.actions)
+    return replace(truth, actions=actions)
+
+
+def lines(domain: Domain, name: str) -> set[str]:
+    """The guessed action's precondition literals and add effects, as text."""
+    action = guessed_actions(domain)[name]
+    assert isinstance(action.precondition, And) and isinstance(action.effect, AndEffect)
+    found = {str(p) if isinstance(p, Atom) else f"(not {p.arg})" for p in action.precondition.parts}
+    return found | {str(e.atom) for e in action.effect.parts if isinstance(e, Add)}
+
+
+def test_an_untried_action_gets_its_named_capability_result_and_the_shared_situation() -> None:
+    domain = with_learned(household_truth(), LEARNED)
+    assert sorted(guessed_actions(domain)) == [
+        "cleanobject",
+        "coolobject",
+        "heatobject",
+        "sliceobject",
+        "toggleobject",
+    ]
+    # Every learned action over an agent and a location needs the agent there, every one
+    # over a receptacle and a location needs the receptacle there: lent, as are the names.
+    assert lines(domain, "cleanobject") == {
+        "(atlocation ?a ?l)",
+        "(receptacleatlocation ?r ?l)",
+        "(cleanable ?o)",
+        "(not (isclean ?o))",
+        "(isclean ?o)",
+    }
+    # Not lent: (holds ?a ?o), which put needs and pickup makes; pickup's (handempty ?a),
+    # which the others do not need; and the disjunction, a clause, not a literal.
+    assert not any("holds" in line or "handempty" in line for line in lines(domain, "coolobject"))
+
+
+def test_what_names_say_nothing_of_and_no_pattern_fits_one_way_is_not_guessed() -> None:
+    domain = with_learned(household_truth(), LEARNED)
+    # "hot" is no word of heatobject: no effect, nor its negation, is guessed.
+    assert lines(domain, "heatobject") == {
+        "(atlocation ?a ?l)",
+        "(receptacleatlocation ?r ?l)",
+        "(heatable ?o)",
+    }
+    # Two items: which one is sliced, which one is sliceable, which one is at the place?
+    assert lines(domain, "sliceobject") == {"(atlocation ?a ?l)"}
+
+
+def test_a_capability_coincidentally_learned_by_every_action_is_not_lent() -> None:
+    domain = with_learned(household_truth(), LEARNED)
+    # Pickup and put learned (heatable ?o) by coincidence: each success was of a heatable item.
+    bent = tuple(
+        replace(a, precondition=And((*a.precondition.parts, Atom("heatable", ("?o",)))))
+        if a.name in ("pickupobject", "putobject")
+        else a
+        for a in domain.actions
+    )
+    guessed = guessed_actions(replace(domain, actions=bent))
+    assert "heatable" not in write_action(guessed["cleanobject"])
+
+
+def test_learned_actions_are_left_as_learned_and_untyped_skeletons_lend_nothing() -> None:
+    domain = with_learned(household_truth(), LEARNED)
+    assert not set(guessed_actions(domain)) & set(LEARNED)
+    assert all(not learned_nothing(domain.action(name)) for name in LEARNED)
+    untyped = parse_domain(
+        """
+        (define (domain lift)
+          (:requirements :strips)
+          (:predicates (at ?x ?y) (on ?x ?y) (clear ?x))
+          (:action move :parameters (?x ?from ?to)
+            :precondition (and (at ?x ?from) (clear ?to))
+            :effect (and (at ?x ?to) (not (at ?x ?from))))
+          (:action lift :parameters (?x ?from ?to)
+            :precondition (and (at ?x ?from) (clear ?x))
+            :effect (on ?x ?to))
+          (:action drop :parameters (?x ?y ?z)))
+        """
+    )
+    assert guessed_actions(untyped) == {}  # (at ?x ?from) fits drop's places six ways
+
+
+def test_the_guess_changes_the_report_only_never_what_the_loop_does() -> None:
+    env = make_environment("household", {"seed": 0, "observability": "partial"})
+    config = LoopConfig(seed=0, max_steps=200, max_iterations=100, max_wall_s=60)
+    guessing = induce(env, config)
+    env = make_environment("household", {"seed": 0, "observability": "partial"})
+    plain = induce(env, replace(config, guess_untried=False))
+    assert guessing.state.transitions == plain.state.transitions
+    assert guessing.goal_reached and plain.goal_reached
+    assert plain.guessed == () and plain.f1 == plain.learned_f1
+    assert "cleanobject" in guessing.guessed
+    assert guessing.learned_f1 == plain.f1
+    assert guessing.f1 is not None and plain.f1 is not None
+    assert guessing.f1.f1 > plain.f1.f1
+    summary = guessing.summary()
+    assert summary["guessed"] == list(guessing.guessed)
+    assert summary["learned_f1"] == plain.f1.f1
+
+
+def test_an_effect_every_learned_action_able_to_make_makes_is_lent_too() -> None:
+    shop = parse_domain(
+        """
+        (define (domain shop)
+          (:requirements :typing :negative-preconditions)
+          (:types part colour)
+          (:predicates (scheduled ?x - part) (cold ?x - part) (painted ?x - part ?c - colour)
+                       (polished ?x - part))
+          (:action polish :parameters (?x - part)
+            :precondition (cold ?x) :effect (and (scheduled ?x) (polished ?x)))
+          (:action paint :parameters (?x - part ?c - colour)
+            :precondition (not (scheduled ?x)) :effect (and (scheduled ?x) (painted ?x ?c)))
+          (:action drill :parameters (?x - part ?c - colour)))
+        """
+    )
+    drill = guessed_actions(shop)["drill"]
+    assert drill.effect == AndEffect((Add(Atom("scheduled", ("?x",))),))
+    # One learned action needs the part cold, the other does not: nothing is lent.
+    assert drill.precondition == And(())
