@@ -237,7 +237,7 @@ def run_command(
     ] = False,
     no_guess: Annotated[
         bool,
-        typer.Option(help="Report actions never seen to work empty, not guessed from names."),
+        typer.Option(help="Report the domain as learned: no guesses from the skeleton's names."),
     ] = False,
     observability: Annotated[str | None, typer.Option(help="full or masked.")] = None,
     llm_base_url: Annotated[
@@ -284,7 +284,7 @@ def run_command(
             persistence=not no_persistence,
             explore_after_goal=explore_after_goal,
             stepwise_check=stepwise_check,
-            guess_untried=not no_guess,
+            guess_from_names=not no_guess,
         )
         llm = None
         if llm_base_url or llm_model:

@@ -37,7 +37,7 @@ class Learning(_Strict):
 
     explore_after_goal: bool = False  # keep learning once the goal is reached
     stepwise_check: bool = False  # stop a plan at the first unpredicted outcome
-    guess_untried: bool = True  # report a guess for actions never seen to work (not planned)
+    guess_from_names: bool = True  # read the reported domain with names (guess.py; not planned)
 
 
 class LLMRequest(_Strict):

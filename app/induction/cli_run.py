@@ -107,7 +107,7 @@ class _Progress:
     def __call__(self, state: LoopState, record: Record, world: World) -> None:
         if record.get("phase") != str(Phase.UPDATE):
             return
-        report = evaluate(self.env, reported_domain(state, world)[0])
+        report = evaluate(self.env, reported_domain(state, world).domain)
         f1 = f"  F1 {report.f1:.3f}" if report else ""
         self.echo(f"iteration {state.iteration:3d}  NES {state.nes:4d}  NR {state.nr:2d}{f1}")
 
@@ -128,12 +128,19 @@ def _final(echo: Callable[[str], None], result: InductionResult, summary: dict[s
     )
     echo(f"goal: {summary['goal_source']}")
     if summary["guessed"]:
-        learned = summary["learned_f1"]
         echo(
             "guessed from the names and the learned actions, never seen to work: "
             + ", ".join(summary["guessed"])
-            + (f" (F1 without the guesses {learned:.3f})" if learned is not None else "")
         )
+    for name, literals in summary["dropped"].items():
+        echo(
+            f"dropped as coincidences (another action's capability) from {name}: "
+            + ", ".join(literals)
+        )
+    if summary["guessed"] or summary["dropped"]:
+        learned = summary["learned_f1"]
+        if learned is not None:
+            echo(f"F1 of the domain as learned, without reading names: {learned:.3f}")
     # What the data could not decide, so that a reader of the domain knows what to doubt.
     for name, literals in summary["never_seen_false"].items():
         echo(f"never seen false before {name}: {', '.join(literals)}")

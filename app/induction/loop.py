@@ -37,7 +37,7 @@ from app.induction.modules import (
 )
 from app.induction.persistence import PersistentViews
 from app.induction.state import LoopConfig, LoopState, Phase, Status
-from app.induction.symbolic.guess import guessed_actions
+from app.induction.symbolic.guess import coincidences, guessed_actions, without
 from app.induction.symbolic.problem import with_first_sight
 from app.induction.symbolic.semantics import SemanticsProposal
 from app.llm.calls import LLMCaller
@@ -196,15 +196,32 @@ def believed_domain(state: LoopState, world: World) -> Domain:
     return to_domain(world.skeleton, state.belief.most_likely())
 
 
-def reported_domain(state: LoopState, world: World) -> tuple[Domain, tuple[str, ...]]:
-    """The domain a run reports (and is scored on): the believed one, with a guess for each
-    action it learned nothing of, where the config asks for one; and the guessed actions'
-    names. The loop itself plans only with the believed domain."""
+@dataclass(frozen=True)
+class Reported:
+    """The domain a run reports (and is scored on), with what in it was read from names."""
+
+    domain: Domain
+    guessed: tuple[str, ...] = ()  # actions never seen to work, guessed whole (guess.py)
+    dropped: dict[str, tuple[str, ...]] = field(default_factory=dict)  # coincidences out
+
+
+def reported_domain(state: LoopState, world: World) -> Reported:
+    """The believed domain, and where the config asks for it, read with the skeleton's
+    names where the data leaves a choice (guess.py): coincidental capabilities dropped, a
+    guess for each action it learned nothing of. The loop plans only with the believed
+    domain."""
     believed = believed_domain(state, world)
-    if not state.config.guess_untried:
-        return believed, ()
-    guesses = guessed_actions(believed)
-    return to_domain(believed, guesses), tuple(sorted(guesses))
+    if not state.config.guess_from_names:
+        return Reported(believed)
+    hypotheses = proposal_of(state, world).hypotheses
+    dropped = coincidences(believed, {name: h.confirmed for name, h in hypotheses.items()})
+    pruned = to_domain(believed, without(believed, dropped))
+    guesses = guessed_actions(pruned)
+    return Reported(
+        to_domain(pruned, guesses),
+        tuple(sorted(guesses)),
+        {name: tuple(str(lit) for lit in literals) for name, literals in dropped.items()},
+    )
 
 
 def _apply_effects(

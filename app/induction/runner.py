@@ -14,6 +14,7 @@ from app.envs.base import Environment
 from app.induction.backends import Examples, build_world
 from app.induction.loop import (
     Record,
+    Reported,
     World,
     believed_domain,
     proposal_of,
@@ -42,7 +43,8 @@ class InductionResult:
     llm: dict[str, Any] = field(default_factory=lambda: totals(()))  # calls, tokens, latency
     measures: dict[str, float] = field(default_factory=dict)  # the environment's own (GC ...)
     guessed: tuple[str, ...] = ()  # actions never seen to work, reported as guessed (guess.py)
-    learned_f1: F1Report | None = None  # the believed domain's, without the guesses
+    dropped: dict[str, tuple[str, ...]] = field(default_factory=dict)  # coincidences left out
+    learned_f1: F1Report | None = None  # the believed domain's, as learned (no name reading)
 
     @property
     def goal_reached(self) -> bool:
@@ -56,6 +58,7 @@ class InductionResult:
             "f1": self.f1.f1 if self.f1 else None,
             "learned_f1": self.learned_f1.f1 if self.learned_f1 else None,
             "guessed": list(self.guessed),
+            "dropped": {name: list(literals) for name, literals in self.dropped.items()},
             "precision": self.f1.precision if self.f1 else None,
             "recall": self.f1.recall if self.f1 else None,
             "nr": s.nr,
@@ -95,7 +98,8 @@ def summarise(state: LoopState, world: World, env: Environment) -> InductionResu
     started = state.belief is not None and state.problem is not None
     # A run that failed in its first step (say, no usable goal) has learned nothing.
     believed = believed_domain(state, world) if started else world.skeleton
-    domain, guessed = reported_domain(state, world) if started else (world.skeleton, ())
+    reported = reported_domain(state, world) if started else Reported(world.skeleton)
+    domain = reported.domain
     problem = state.problem or Problem("inferred", world.skeleton.name, (), frozenset(), TRUE)
     f1 = evaluate(env, domain)
     return InductionResult(
@@ -104,8 +108,9 @@ def summarise(state: LoopState, world: World, env: Environment) -> InductionResu
         problem=problem,
         plan=successful_since_reset(state),
         f1=f1,
-        guessed=guessed,
-        learned_f1=evaluate(env, believed) if guessed else f1,
+        guessed=reported.guessed,
+        dropped=reported.dropped,
+        learned_f1=evaluate(env, believed) if domain != believed else f1,
         never_seen_false=never_seen_false(
             world.skeleton, proposal_of(state, world), state.transitions
         )

@@ -60,9 +60,10 @@ class LoopConfig:
     # Read an atom hidden in one view from the views around it, where no action between
     # names all its arguments (persistence.py); off for skeletons with quantified effects.
     persistence: bool = True
-    # Report a guess, from the skeleton's names and the learned actions' shared
-    # preconditions, for each action never seen to work (guess.py); never planned with.
-    guess_untried: bool = True
+    # Read the reported domain with the skeleton's names where the data leaves a choice:
+    # a guess for each action never seen to work, coincidental capabilities dropped
+    # (guess.py); never planned with.
+    guess_from_names: bool = True
 
     def checked(self) -> LoopConfig:
         """This config, if its budgets make sense; else a ValueError naming the option."""

@@ -321,12 +321,15 @@ def _store_artifacts(
             if phase is Phase.INIT
             else f"belief update after {len(after.transitions)} executed actions"
         )
-        domain, guessed = reported_domain(after, run.world)
-        if guessed:
-            reason += "; guessed, never seen to work: " + ", ".join(guessed)
-        versions.record(
-            DomainVersionRow, job_id, write_domain(domain), reason, after.iteration, step_id
-        )
+        reported = reported_domain(after, run.world)
+        if reported.guessed:
+            reason += "; guessed, never seen to work: " + ", ".join(reported.guessed)
+        if reported.dropped:
+            reason += "; dropped as coincidences: " + ", ".join(
+                f"{lit} of {name}" for name, lits in reported.dropped.items() for lit in lits
+            )
+        text = write_domain(reported.domain)
+        versions.record(DomainVersionRow, job_id, text, reason, after.iteration, step_id)
     if after.problem is not None and after.problem != before.problem:
         reason = {
             Phase.INIT: "problem file from the first observation",
@@ -349,7 +352,7 @@ def _store_artifacts(
 
 def _f1(run: Run, state: LoopState) -> F1Report | None:
     """The current belief against the ground truth (evaluation only, never the learner's)."""
-    return evaluate(run.env, reported_domain(state, run.world)[0])
+    return evaluate(run.env, reported_domain(state, run.world).domain)
 
 
 def _metrics(

@@ -6,10 +6,11 @@ from __future__ import annotations
 from dataclasses import replace
 
 from app.envs import make_environment
+from app.induction.lifting import Literal
 from app.induction.runner import induce
 from app.induction.state import LoopConfig
-from app.induction.symbolic.guess import guessed_actions, learned_nothing
-from app.pddl.model import Add, And, AndEffect, Atom, Domain
+from app.induction.symbolic.guess import coincidences, guessed_actions, learned_nothing, without
+from app.pddl.model import Add, And, AndEffect, Atom, Domain, Not
 from app.pddl.parser import parse_domain
 from app.pddl.writer import write_action
 
@@ -108,11 +109,13 @@ def test_the_guess_changes_the_report_only_never_what_the_loop_does() -> None:
     config = LoopConfig(seed=0, max_steps=200, max_iterations=100, max_wall_s=60)
     guessing = induce(env, config)
     env = make_environment("household", {"seed": 0, "observability": "partial"})
-    plain = induce(env, replace(config, guess_untried=False))
+    plain = induce(env, replace(config, guess_from_names=False))
     assert guessing.state.transitions == plain.state.transitions
     assert guessing.goal_reached and plain.goal_reached
     assert plain.guessed == () and plain.f1 == plain.learned_f1
-    assert "cleanobject" in guessing.guessed
+    assert "cleanobject" in guessing.guessed and plain.dropped == {}
+    # Pick-up, seen on cups only, kept what cups are; the report drops those of other names.
+    assert "(cleanable ?o)" in guessing.dropped["pickupobject"]
     assert guessing.learned_f1 == plain.f1
     assert guessing.f1 is not None and plain.f1 is not None
     assert guessing.f1.f1 > plain.f1.f1
@@ -138,5 +141,41 @@ def test_an_effect_every_learned_action_able_to_make_makes_is_lent_too() -> None
     )
     drill = guessed_actions(shop)["drill"]
     assert drill.effect == AndEffect((Add(Atom("scheduled", ("?x",))),))
-    # One learned action needs the part cold, the other does not: nothing is lent.
-    assert drill.precondition == And(())
+    # One learned action needs the part cold, the other not: that is not lent. Paint, of
+    # drill's parameter types in order, needs the part not scheduled: lent, as polish
+    # changes (scheduled ?x) too (it is no result of paint's alone).
+    assert drill.precondition == And((Not(Atom("scheduled", ("?x",))),))
+
+
+def test_another_actions_capability_is_dropped_as_a_coincidence_unless_confirmed() -> None:
+    truth = household_truth()
+    pickup = truth.action("pickupobject")
+    assert isinstance(pickup.precondition, And)
+    seen_on_fruit = replace(
+        pickup,
+        precondition=And((*pickup.precondition.parts, Atom("heatable", ("?o",)))),
+    )
+    actions = tuple(seen_on_fruit if a.name == "pickupobject" else a for a in truth.actions)
+    domain = with_learned(replace(truth, actions=actions), (*LEARNED, "cleanobject"))
+    heatable = Literal(Atom("heatable", ("?o",)))
+    # Heat's name reads (heatable ?o), pick-up's does not: the report drops it there.
+    assert coincidences(domain, {}) == {"pickupobject": (heatable,)}
+    # Clean keeps its own (cleanable ?o); close keeps (openable ?r), as it undoes open's
+    # (opened ?r); a literal a failure confirmed stays.
+    assert coincidences(domain, {"pickupobject": [heatable]}) == {}
+    kept = without(domain, coincidences(domain, {}))["pickupobject"]
+    assert kept.precondition == pickup.precondition
+
+
+def test_an_action_of_the_same_parameter_types_in_order_lends_what_names_do_not_read() -> None:
+    domain = with_learned(household_truth(), (*LEARNED, "heatobject"))
+    # Heat (?a ?l ?r ?o) lends clean (?a ?l ?r ?o) its (holds ?a ?o); not its
+    # (heatable ?o) or (not (ishot ?o)), named, nor its microwave, a constant.
+    assert lines(domain, "cleanobject") == {
+        "(atlocation ?a ?l)",
+        "(receptacleatlocation ?r ?l)",
+        "(holds ?a ?o)",
+        "(cleanable ?o)",
+        "(not (isclean ?o))",
+        "(isclean ?o)",
+    }

@@ -173,9 +173,9 @@ def test_learning_options_reach_the_loop_config() -> None:
     config = _spec(body, Settings()).config
     assert config.explore_after_goal and config.stepwise_check
     default = _spec(JobRequest.model_validate(job_body()), Settings()).config
-    assert not default.stepwise_check and default.guess_untried
-    no_guess = JobRequest.model_validate(job_body(learning={"guess_untried": False}))
-    assert not _spec(no_guess, Settings()).config.guess_untried
+    assert not default.stepwise_check and default.guess_from_names
+    no_guess = JobRequest.model_validate(job_body(learning={"guess_from_names": False}))
+    assert not _spec(no_guess, Settings()).config.guess_from_names
 
 
 def test_unknown_ids_are_404(api: TestClient) -> None:

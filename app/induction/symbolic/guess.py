@@ -1,4 +1,8 @@
-"""A guess at the actions the run never saw work, for the domain it reports.
+"""What the reported domain reads from the skeleton's names where the data leaves a choice.
+
+Two guesses, both for the domain a run reports, neither planned with:
+
+**Actions never seen to work.**
 
 A run stops at the goal, so the actions its plan did not need are never seen to succeed,
 and learning from transitions says nothing about them: left empty, each would be reported
@@ -13,16 +17,29 @@ them in from commonsense; this reads what the skeleton and the learned actions s
   as ``(atLocation agent location)``, that every learned action able to state it states,
   with at least two of them, is lent where it fits the untried action's parameters in
   exactly one way. A predicate named as some action's capability or result is lent only by
-  its name (a learned pickup's coincidental ``(heatable ?o)`` says nothing about cleaning).
+  its name (a learned pickup's coincidental ``(heatable ?o)`` says nothing about cleaning);
+  the same for unconditional effects (schedule's machines all add ``(scheduled ?x)``);
+- a learned twin, of the same parameter types in the same order (and, untyped, the same
+  parameter names): what every twin needs, but its named, constant or own results.
 
-Untyped skeletons yield little: a pattern must fit one way. The guess is reported as such
-and never planned with: the loop plans with what it learned (see ``reported_domain``).
+Untyped skeletons yield little: a pattern must fit one way.
+
+**Coincidental capabilities.** A capability another action's name reads (``cleanable``,
+``heatable`` for CleanObject, HeatObject) in a learned action's precondition held before
+each of its successes, which were few: pick-up, seen on fruit only, keeps ``(cleanable
+?o)``, ``(heatable ?o)``, ``(coolable ?o)``. Nothing the run saw tells a need from a
+coincidence, and an action's capability is read from its own name; so the report drops it,
+unless a failure confirmed it (it alone was false there) or the action undoes what the
+naming action makes (close undoes open's ``opened``, so may need ``openable``).
+
+The loop plans with what it learned (see ``reported_domain``).
 """
 
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Collection, Iterable, Mapping
+from dataclasses import replace
 from itertools import permutations
 
 from app.induction.lifting import Literal
@@ -80,6 +97,7 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
             literal = _fitted(pattern, action)
             if literal is not None:
                 precondition.add(literal)
+        precondition |= _from_twins(action, learned, named)
         for pattern in shared_effects:
             literal = _fitted(pattern, action)
             if literal is not None:
@@ -93,6 +111,51 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
                 action.name, action.parameters, And(parts), AndEffect(tuple(effect))
             )
     return out
+
+
+def coincidences(
+    domain: Domain, confirmed: Mapping[str, Collection[Literal]]
+) -> dict[str, tuple[Literal, ...]]:
+    """Per learned action, the precondition literals over another action's named capability
+    that the report drops (see above); ``confirmed`` holds each action's literals a failure
+    confirmed."""
+    capability = {a.name: _named_by(domain, a, capability=True) for a in domain.actions}
+    result = {a.name: _named_by(domain, a, capability=False) for a in domain.actions}
+    out: dict[str, tuple[Literal, ...]] = {}
+    for action in domain.actions:
+        if learned_nothing(action):
+            continue
+        changed = {leaf.atom.predicate for leaf in effect_leaves(action.effect)}
+        own = set(capability[action.name])
+        for other in domain.actions:
+            if result[other.name] & changed:
+                own |= capability[other.name]
+        foreign = set().union(*capability.values()) - own
+        dropped = tuple(
+            lit
+            for lit in _preconditions(action)
+            if lit.positive
+            and lit.atom.predicate in foreign
+            and lit not in confirmed.get(action.name, ())
+        )
+        if dropped:
+            out[action.name] = dropped
+    return out
+
+
+def without(domain: Domain, dropped: Mapping[str, Collection[Literal]]) -> dict[str, Action]:
+    """The actions of ``domain`` with the ``dropped`` literals out of their preconditions."""
+    out = {}
+    for name, literals in dropped.items():
+        action = domain.action(name)
+        gone = {lit.formula() for lit in literals}
+        parts = tuple(p for p in _conjuncts(action.precondition) if p not in gone)
+        out[name] = replace(action, precondition=And(parts))
+    return out
+
+
+def _named_by(domain: Domain, action: Action, *, capability: bool) -> frozenset[str]:
+    return frozenset(p for p, _ in named_slots(domain, action, capability=capability))
 
 
 def _one_fit(
@@ -120,6 +183,37 @@ def _one_fit(
 
 def _names(action: Action, fit: tuple[int, ...]) -> tuple[str, ...]:
     return tuple(action.parameters[i].name for i in fit)
+
+
+def _from_twins(action: Action, learned: list[Action], named: frozenset[str]) -> set[Literal]:
+    """The precondition literals every learned twin states (renamed to this action's
+    parameters), but those over a named predicate, a constant, or a predicate the twin
+    alone changes (its own result): heat, learned, lends clean ``(holds ?a ?o)``, not
+    ``(not (isHot ?o))`` or ``(receptacleType ?r microwavetype)``; depots' lift lends load
+    what it needs of ``(at ...)`` and ``(clear ...)``, which drop changes too."""
+    changed = {a.name: {leaf.atom.predicate for leaf in effect_leaves(a.effect)} for a in learned}
+    common: set[Literal] | None = None
+    for twin in (a for a in learned if _signature(a, action) == _signature(action, action)):
+        names = {p.name: q.name for p, q in zip(twin.parameters, action.parameters, strict=True)}
+        by_others = {p for a in learned if a is not twin for p in changed[a.name]}
+        own = named | (changed[twin.name] - by_others)
+        renamed = {
+            Literal(Atom(lit.atom.predicate, tuple(names[a] for a in lit.atom.args)), lit.positive)
+            for lit in _preconditions(twin)
+            if lit.atom.predicate not in own and all(a in names for a in lit.atom.args)
+        }
+        common = renamed if common is None else common & renamed
+    return common or set()
+
+
+def _signature(a: Action, untried: Action) -> tuple[object, ...]:
+    """What makes two actions twins: the parameter types in order; where the untried
+    action's parameters are all of one type (untyped), which says little, their names too
+    (depots' lift and load both take ?x ?y ?z ?p: hoist, crate, surface or truck, place)."""
+    types = tuple(p.types for p in a.parameters)
+    if len({p.types for p in untried.parameters}) < 2:
+        return (*types, *(p.name for p in a.parameters))
+    return types
 
 
 def _conjuncts(formula: Formula) -> tuple[Formula, ...]:
