@@ -14,7 +14,8 @@ from app.evaluation.suites import Run, Suite
 
 COLUMNS = (
     "key", "entry", "variant", "env", "seed", "repeat", "job_id", "status",
-    "f1", "precision", "recall", "sr", "nr", "nes", "iterations", "wall_s", "message", "error",
+    "f1", "precision", "recall", "learned_f1", "sr", "nr", "nes", "iterations", "wall_s",
+    "message", "error",
 )  # fmt: skip
 
 
@@ -62,6 +63,8 @@ def rows_of(runs: list[Run], state: EvaluationState) -> list[dict[str, Any]]:
                 "f1": metric("f1"),
                 "precision": metric("precision"),
                 "recall": metric("recall"),
+                # Without the names' reading of the reported domain (guess.py).
+                "learned_f1": metric("learned_f1"),
                 "sr": (1.0 if metrics.get("goal_reached") else 0.0) if measured else "",
                 "nr": metric("nr"),
                 "nes": metric("nes"),

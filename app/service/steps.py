@@ -377,7 +377,17 @@ def _final_summary(state: LoopState, run: Run) -> Record:
 
 
 def _summary_metrics(summary: Record) -> dict[str, Any]:
-    keys = ("f1", "precision", "recall", "nr", "nes", "goal_reached", "iterations", "wall_s")
+    keys = (
+        "f1",
+        "precision",
+        "recall",
+        "learned_f1",
+        "nr",
+        "nes",
+        "goal_reached",
+        "iterations",
+        "wall_s",
+    )
     return {key: summary[key] for key in keys}
 
 

@@ -30,7 +30,8 @@ def test_tables_give_mean_and_spread(tmp_path: Path) -> None:
     for run in runs:
         if run.key in measured:
             f1, goal, nr, nes = measured[run.key]
-            job = {"metrics": {"f1": f1, "goal_reached": goal, "nr": nr, "nes": nes}}
+            metrics = {"f1": f1, "learned_f1": f1 / 2, "goal_reached": goal, "nr": nr, "nes": nes}
+            job = {"metrics": metrics}
             state.runs[run.key] = RunState("job-" + run.key, "succeeded", job)
         else:
             state.runs[run.key] = RunState("job-x", "failed", {"metrics": {"nes": 99}}, "boom")
@@ -40,6 +41,8 @@ def test_tables_give_mean_and_spread(tmp_path: Path) -> None:
     assert len(rows) == 6
     failed = next(r for r in rows if r["key"] == "dummy/full/r2")
     assert failed["status"] == "failed" and failed["nes"] == "" and failed["error"] == "boom"
+    first = next(r for r in rows if r["key"] == "dummy/full/r0")
+    assert (first["f1"], first["learned_f1"]) == ("1.0", "0.5")  # the guesses apart
 
     table = (tmp_path / "results.md").read_text()
     assert "| entry | variant | runs | ended | F1 | SR | NR | NES |" in table
