@@ -10,7 +10,7 @@ from app.induction.lifting import Literal
 from app.induction.runner import induce
 from app.induction.state import LoopConfig
 from app.induction.symbolic.guess import coincidences, guessed_actions, learned_nothing, without
-from app.pddl.model import Add, And, AndEffect, Atom, Domain, Not
+from app.pddl.model import Add, And, AndEffect, Atom, Delete, Domain, Not
 from app.pddl.parser import parse_domain
 from app.pddl.writer import write_action
 
@@ -179,3 +179,20 @@ def test_an_action_of_the_same_parameter_types_in_order_lends_what_names_do_not_
         "(not (isclean ?o))",
         "(isclean ?o)",
     }
+
+
+def test_what_two_twins_both_do_is_lent_as_an_effect() -> None:
+    truth = make_environment("overcooked", {}).ground_truth().domain
+    learned = tuple(a.name for a in truth.actions if a.name not in ("left", "right"))
+    left = guessed_actions(with_learned(truth, learned))["left"]
+    # Up and down both move the chef from ?from to ?to; which way is left is no one's
+    # to say ((north ...) differs between them, so is not lent).
+    assert left.precondition == And((Atom("at", ("?a", "?from")),))
+    assert isinstance(left.effect, AndEffect)
+    assert set(left.effect.parts) == {
+        Add(Atom("at", ("?a", "?to"))),
+        Delete(Atom("at", ("?a", "?from"))),
+    }
+    # One twin is not enough: clean, with heat alone learned, is not lent (isHot ?o).
+    house = with_learned(household_truth(), (*LEARNED, "heatobject"))
+    assert "(ishot ?o)" not in lines(house, "cleanobject")

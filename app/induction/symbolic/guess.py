@@ -20,7 +20,8 @@ them in from commonsense; this reads what the skeleton and the learned actions s
   its name (a learned pickup's coincidental ``(heatable ?o)`` says nothing about cleaning);
   the same for unconditional effects (schedule's machines all add ``(scheduled ?x)``);
 - a learned twin, of the same parameter types in the same order (and, untyped, the same
-  parameter names): what every twin needs, but its named, constant or own results.
+  parameter names): what every twin needs, but its named, constant or own results, and
+  the effects two twins or more share (Overcooked's up and down lend left and right).
 
 Untyped skeletons yield little: a pattern must fit one way.
 
@@ -98,8 +99,8 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
             if literal is not None:
                 precondition.add(literal)
         precondition |= _from_twins(action, learned, named)
-        for pattern in shared_effects:
-            literal = _fitted(pattern, action)
+        lent = [_fitted(pattern, action) for pattern in shared_effects]
+        for literal in [*lent, *sorted(_twin_effects(action, learned), key=str)]:
             if literal is not None:
                 leaf = Add(literal.atom) if literal.positive else Delete(literal.atom)
                 if leaf not in effect:
@@ -192,18 +193,37 @@ def _from_twins(action: Action, learned: list[Action], named: frozenset[str]) ->
     ``(not (isHot ?o))`` or ``(receptacleType ?r microwavetype)``; depots' lift lends load
     what it needs of ``(at ...)`` and ``(clear ...)``, which drop changes too."""
     changed = {a.name: {leaf.atom.predicate for leaf in effect_leaves(a.effect)} for a in learned}
-    common: set[Literal] | None = None
-    for twin in (a for a in learned if _signature(a, action) == _signature(action, action)):
-        names = {p.name: q.name for p, q in zip(twin.parameters, action.parameters, strict=True)}
+    lent = []
+    for twin in _twins(action, learned):
         by_others = {p for a in learned if a is not twin for p in changed[a.name]}
         own = named | (changed[twin.name] - by_others)
-        renamed = {
-            Literal(Atom(lit.atom.predicate, tuple(names[a] for a in lit.atom.args)), lit.positive)
-            for lit in _preconditions(twin)
-            if lit.atom.predicate not in own and all(a in names for a in lit.atom.args)
-        }
-        common = renamed if common is None else common & renamed
-    return common or set()
+        literals = [lit for lit in _preconditions(twin) if lit.atom.predicate not in own]
+        lent.append(_renamed(literals, twin, action))
+    return set.intersection(*lent) if lent else set()
+
+
+def _twin_effects(action: Action, learned: list[Action]) -> set[Literal]:
+    """The unconditional effects two learned twins or more all have, renamed (Overcooked's
+    up and down both move the chef from ``?from`` to ``?to``: so, likely, do left and
+    right, never seen to work). One twin is not enough: heat's ``(isHot ?o)`` is its own."""
+    twins = _twins(action, learned)
+    if len(twins) < MIN_SHARERS:
+        return set()
+    return set.intersection(*(_renamed(_effect_literals(t), t, action) for t in twins))
+
+
+def _twins(action: Action, learned: list[Action]) -> list[Action]:
+    return [a for a in learned if _signature(a, action) == _signature(action, action)]
+
+
+def _renamed(literals: Iterable[Literal], twin: Action, action: Action) -> set[Literal]:
+    """The twin's literals over its parameters only, in the action's parameter names."""
+    names = {p.name: q.name for p, q in zip(twin.parameters, action.parameters, strict=True)}
+    return {
+        Literal(Atom(lit.atom.predicate, tuple(names[a] for a in lit.atom.args)), lit.positive)
+        for lit in literals
+        if all(a in names for a in lit.atom.args)
+    }
 
 
 def _signature(a: Action, untried: Action) -> tuple[object, ...]:
