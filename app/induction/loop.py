@@ -206,12 +206,12 @@ class Reported:
 
 
 def reported_domain(state: LoopState, world: World) -> Reported:
-    """The believed domain, and where the config asks for it, read with the skeleton's
-    names where the data leaves a choice (guess.py): coincidental capabilities dropped, a
-    guess for each action it learned nothing of. The loop plans only with the believed
-    domain."""
+    """The believed domain, and where the config asks for it and the semantics are the
+    symbolic backend's, read with the skeleton's names where the data leaves a choice
+    (guess.py): coincidental capabilities dropped, a guess for each action it learned
+    nothing of. The loop plans only with the believed domain."""
     believed = believed_domain(state, world)
-    if not state.config.guess_from_names:
+    if not state.config.guess_from_names or not getattr(world.semantics, "reads_names", False):
         return Reported(believed)
     hypotheses = proposal_of(state, world).hypotheses
     dropped = coincidences(believed, {name: h.confirmed for name, h in hypotheses.items()})

@@ -4,9 +4,12 @@ names and the preconditions every learned action shares, and never planned with.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 from app.envs import make_environment
+from app.induction.backends import build_world
 from app.induction.lifting import Literal
+from app.induction.loop import Reported, believed_domain, reported_domain, run, start
 from app.induction.runner import induce
 from app.induction.state import LoopConfig
 from app.induction.symbolic.guess import coincidences, guessed_actions, learned_nothing, without
@@ -196,3 +199,23 @@ def test_what_two_twins_both_do_is_lent_as_an_effect() -> None:
     # One twin is not enough: clean, with heat alone learned, is not lent (isHot ?o).
     house = with_learned(household_truth(), (*LEARNED, "heatobject"))
     assert "(ishot ?o)" not in lines(house, "cleanobject")
+
+
+class Unread:
+    """Proposes as the symbolic backend does but, as an LLM proposer, reads no names."""
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+
+    def propose(self, *args: Any) -> Any:
+        return self.inner.propose(*args)
+
+
+def test_an_llm_proposers_report_is_left_as_it_proposed() -> None:
+    env = make_environment("household", {"seed": 0, "observability": "partial"})
+    config = LoopConfig(seed=0, max_steps=200, max_iterations=100, max_wall_s=60)
+    world = build_world(env, config, "symbolic", None)
+    state = run(start(config), world, None)
+    assert reported_domain(state, world).guessed
+    unread = replace(world, semantics=Unread(world.semantics), cache={})
+    assert reported_domain(state, unread) == Reported(believed_domain(state, world))

@@ -132,6 +132,9 @@ class SymbolicSemantics:
     learns from successes alone."""
 
     reads_error = False  # what a failure lacked is read from the transitions themselves
+    # Its report is read with the skeleton's names where the data leaves a choice (guess.py);
+    # an LLM proposer's semantics already carry its commonsense.
+    reads_names = True
 
     def __init__(self, *, use_failures: bool = True) -> None:
         self.use_failures = use_failures
