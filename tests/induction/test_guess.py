@@ -13,9 +13,10 @@ from app.induction.loop import Reported, believed_domain, reported_domain, run, 
 from app.induction.runner import induce
 from app.induction.state import LoopConfig
 from app.induction.symbolic.guess import coincidences, guessed_actions, learned_nothing, without
-from app.pddl.model import Add, And, AndEffect, Atom, Delete, Domain, Not
+from app.pddl.model import Add, And, AndEffect, Atom, Delete, Domain
 from app.pddl.parser import parse_domain
 from app.pddl.writer import write_action
+from tests.conftest import BENCHMARKS
 
 LEARNED = ("gotolocation", "openobject", "closeobject", "pickupobject", "putobject")
 
@@ -145,9 +146,9 @@ def test_an_effect_every_learned_action_able_to_make_makes_is_lent_too() -> None
     drill = guessed_actions(shop)["drill"]
     assert drill.effect == AndEffect((Add(Atom("scheduled", ("?x",))),))
     # One learned action needs the part cold, the other not: that is not lent. Paint, of
-    # drill's parameter types in order, needs the part not scheduled: lent, as polish
-    # changes (scheduled ?x) too (it is no result of paint's alone).
-    assert drill.precondition == And((Not(Atom("scheduled", ("?x",))),))
+    # drill's parameter types in order, needs the part not scheduled and uses that up:
+    # a lone twin's consumption is what an inverse would need the opposite of.
+    assert drill.precondition == And(())
 
 
 def test_another_actions_capability_is_dropped_as_a_coincidence_unless_confirmed() -> None:
@@ -219,3 +220,12 @@ def test_an_llm_proposers_report_is_left_as_it_proposed() -> None:
     assert reported_domain(state, world).guessed
     unread = replace(world, semantics=Unread(world.semantics), cache={})
     assert reported_domain(state, unread) == Reported(believed_domain(state, world))
+
+
+def test_an_inverse_gets_neither_what_its_twin_consumes_nor_an_effect_that_goes_both_ways() -> None:
+    truth = parse_domain((BENCHMARKS / "blocksworld" / "domain.pddl").read_text())
+    domain = with_learned(truth, ("put-down", "stack", "unstack"))
+    # Put-down needs the block held and uses that up: pick-up, its twin, makes it held.
+    # Every learned move makes some block clear, and stack makes one not clear.
+    assert [a.name for a in domain.actions if learned_nothing(a)] == ["pick-up"]
+    assert "pick-up" not in guessed_actions(domain)

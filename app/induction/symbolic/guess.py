@@ -18,7 +18,8 @@ them in from commonsense; this reads what the skeleton and the learned actions s
   with at least two of them, is lent where it fits the untried action's parameters in
   exactly one way. A predicate named as some action's capability or result is lent only by
   its name (a learned pickup's coincidental ``(heatable ?o)`` says nothing about cleaning);
-  the same for unconditional effects (schedule's machines all add ``(scheduled ?x)``);
+  the same for unconditional effects that no learned action undoes (schedule's machines
+  all add ``(scheduled ?x)``);
 - a learned twin, of the same parameter types in the same order (and, untyped, the same
   parameter names): what every twin needs, but its named, constant or own results, and
   the effects two twins or more share (Overcooked's up and down lend left and right).
@@ -79,7 +80,16 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
     learned = [a for a in domain.actions if not learned_nothing(a)]
     named = named_predicates(domain)
     shared = [p for p in _shared_patterns(learned, _preconditions) if p[1] not in named]
-    shared_effects = [p for p in _shared_patterns(learned, _effect_literals) if p[1] not in named]
+    # An effect some learned action undoes goes both ways: which way an untried one goes
+    # is no pattern's to say (blocksworld's moves all make some block clear).
+    undone = {
+        (not lit.positive, lit.atom.predicate) for a in learned for lit in _effect_literals(a)
+    }
+    shared_effects = [
+        p
+        for p in _shared_patterns(learned, _effect_literals)
+        if p[1] not in named and (p[0], p[1]) not in undone
+    ]
     negative = Capabilities.of(domain).negative
     out: dict[str, Action] = {}
     for action in domain.actions:
@@ -189,15 +199,25 @@ def _names(action: Action, fit: tuple[int, ...]) -> tuple[str, ...]:
 def _from_twins(action: Action, learned: list[Action], named: frozenset[str]) -> set[Literal]:
     """The precondition literals every learned twin states (renamed to this action's
     parameters), but those over a named predicate, a constant, or a predicate the twin
-    alone changes (its own result): heat, learned, lends clean ``(holds ?a ?o)``, not
-    ``(not (isHot ?o))`` or ``(receptacleType ?r microwavetype)``; depots' lift lends load
-    what it needs of ``(at ...)`` and ``(clear ...)``, which drop changes too."""
+    alone changes (its own result), and those a lone twin consumes: heat, learned, lends
+    clean ``(holds ?a ?o)``, not ``(not (isHot ?o))`` or ``(receptacleType ?r
+    microwavetype)``; depots' lift lends load ``(at ?x ?p)``, not the ``(available ?x)``
+    it uses up."""
     changed = {a.name: {leaf.atom.predicate for leaf in effect_leaves(a.effect)} for a in learned}
     lent = []
-    for twin in _twins(action, learned):
+    twins = _twins(action, learned)
+    for twin in twins:
         by_others = {p for a in learned if a is not twin for p in changed[a.name]}
         own = named | (changed[twin.name] - by_others)
-        literals = [lit for lit in _preconditions(twin) if lit.atom.predicate not in own]
+        # What a lone twin consumes, its inverse would need the opposite of (put-down needs
+        # the block held, pick-up makes it held): not lent. Two twins are alike (up and
+        # down both move from ``?from``), and so, likely, is a third.
+        consumed = {lit.negated() for lit in _effect_literals(twin)} if len(twins) == 1 else set()
+        literals = [
+            lit
+            for lit in _preconditions(twin)
+            if lit.atom.predicate not in own and lit not in consumed
+        ]
         lent.append(_renamed(literals, twin, action))
     return set.intersection(*lent) if lent else set()
 
