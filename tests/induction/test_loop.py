@@ -31,7 +31,8 @@ def blocks_env(**options: Any) -> PddlEnvironment:
 
 def learner_view(summary: dict[str, Any]) -> dict[str, Any]:
     """What the learner produced, without evaluation or timing."""
-    return {k: v for k, v in summary.items() if k not in {"f1", "precision", "recall", "wall_s"}}
+    scores = {"f1", "learned_f1", "precision", "recall", "wall_s"}
+    return {k: v for k, v in summary.items() if k not in scores}
 
 
 def test_blocksworld_is_learned_exactly_and_the_goal_reached() -> None:
