@@ -42,7 +42,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import replace
-from itertools import permutations
+from itertools import product
 
 from app.induction.lifting import Literal
 from app.induction.symbolic.approach import effect_leaves
@@ -299,12 +299,17 @@ def _shared_patterns(
 def _fillings(pattern: Pattern, action: Action) -> list[tuple[str, ...]]:
     """Each way to fill the pattern's typed places with distinct parameters of exactly
     those types (constants stay)."""
-    variable_slots = [s for s in pattern[2] if isinstance(s, tuple)]
+    params = action.parameters
+    options = [
+        [p.name for p in params if p.types == slot] if isinstance(slot, tuple) else [slot]
+        for slot in pattern[2]
+    ]
+    variables = [isinstance(slot, tuple) for slot in pattern[2]]
     found = []
-    for chosen in permutations(action.parameters, len(variable_slots)):
-        if all(p.types == s for p, s in zip(chosen, variable_slots, strict=True)):
-            names = iter(p.name for p in chosen)
-            found.append(tuple(next(names) if isinstance(s, tuple) else s for s in pattern[2]))
+    for combo in product(*options):
+        chosen = [name for name, variable in zip(combo, variables, strict=True) if variable]
+        if len(set(chosen)) == len(chosen):
+            found.append(combo)
     return found
 
 
