@@ -229,3 +229,14 @@ def test_an_inverse_gets_neither_what_its_twin_consumes_nor_an_effect_that_goes_
     # Every learned move makes some block clear, and stack makes one not clear.
     assert [a.name for a in domain.actions if learned_nothing(a)] == ["pick-up"]
     assert "pick-up" not in guessed_actions(domain)
+
+
+def test_an_actions_own_constant_fills_a_pattern_of_own_constants() -> None:
+    truth = parse_domain((BENCHMARKS / "schedule" / "domain.pddl").read_text())
+    domain = with_learned(truth, ("do-polish", "do-roll", "do-time-step"))
+    # do-polish makes the polisher busy, do-roll the roller: do-lathe, the lathe. The time
+    # step frees both by name, which undoes no machine's own.
+    lathe = guessed_actions(domain)["do-lathe"]
+    assert isinstance(lathe.effect, AndEffect)
+    assert Add(Atom("busy", ("lathe",))) in lathe.effect.parts
+    assert Add(Atom("busy", ("polisher",))) not in lathe.effect.parts

@@ -19,7 +19,9 @@ them in from commonsense; this reads what the skeleton and the learned actions s
   exactly one way. A predicate named as some action's capability or result is lent only by
   its name (a learned pickup's coincidental ``(heatable ?o)`` says nothing about cleaning);
   the same for unconditional effects that no learned action undoes (schedule's machines
-  all add ``(scheduled ?x)``);
+  all add ``(scheduled ?x)``). A constant the action's name reads is a place of its own:
+  ``do-polish`` makes ``(busy polisher)``, ``do-roll`` ``(busy roller)``, so ``do-lathe``
+  likely makes ``(busy lathe)``;
 - a learned twin, of the same parameter types in the same order (and, untyped, the same
   parameter names): what every twin needs, but its named, constant or own results, and
   the effects two twins or more share (Overcooked's up and down lend left and right).
@@ -39,9 +41,10 @@ The loop plans with what it learned (see ``reported_domain``).
 
 from __future__ import annotations
 
+import re
 from collections import Counter
 from collections.abc import Callable, Collection, Iterable, Mapping
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from itertools import product
 
 from app.induction.lifting import Literal
@@ -63,9 +66,18 @@ from app.pddl.model import (
 
 MIN_SHARERS = 2  # learned actions stating a pattern before it counts as shared
 
-# A literal's shape over types: its sign, predicate, and per place a parameter's types or
-# a constant's name.
-Slot = tuple[str, ...] | str
+
+@dataclass(frozen=True)
+class OwnConstant:
+    """A pattern's place filled by the constant the action's name reads, whichever it is:
+    schedule's ``do-polish`` adds ``(busy polisher)``, ``do-roll`` ``(busy roller)``."""
+
+    types: tuple[str, ...]
+
+
+# A literal's shape over types: its sign, predicate, and per place a parameter's types, a
+# constant's name, or the action's own constant.
+Slot = tuple[str, ...] | str | OwnConstant
 Pattern = tuple[bool, str, tuple[Slot, ...]]
 
 
@@ -79,16 +91,17 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
     nothing, where there is anything to guess."""
     learned = [a for a in domain.actions if not learned_nothing(a)]
     named = named_predicates(domain)
-    shared = [p for p in _shared_patterns(learned, _preconditions) if p[1] not in named]
+    constants = {c.name: c.types for c in domain.constants}
+    shared = [p for p in _shared_patterns(learned, _preconditions, constants) if p[1] not in named]
     # An effect some learned action undoes goes both ways: which way an untried one goes
-    # is no pattern's to say (blocksworld's moves all make some block clear).
-    undone = {
-        (not lit.positive, lit.atom.predicate) for a in learned for lit in _effect_literals(a)
-    }
+    # is no pattern's to say (blocksworld's moves all make some block clear, stack makes
+    # one not clear). Schedule's time step frees the polisher and the roller by name, not
+    # each machine its own: that undoes no machine's own (busy ...).
+    undone = {_pattern(lit.negated(), a, constants) for a in learned for lit in _effect_literals(a)}
     shared_effects = [
         p
-        for p in _shared_patterns(learned, _effect_literals)
-        if p[1] not in named and (p[0], p[1]) not in undone
+        for p in _shared_patterns(learned, _effect_literals, constants)
+        if p[1] not in named and p not in undone
     ]
     negative = Capabilities.of(domain).negative
     out: dict[str, Action] = {}
@@ -105,11 +118,11 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
             if negative:
                 precondition.add(Literal(atom, positive=False))
         for pattern in shared:
-            literal = _fitted(pattern, action)
+            literal = _fitted(pattern, action, constants)
             if literal is not None:
                 precondition.add(literal)
         precondition |= _from_twins(action, learned, named)
-        lent = [_fitted(pattern, action) for pattern in shared_effects]
+        lent = [_fitted(pattern, action, constants) for pattern in shared_effects]
         for literal in [*lent, *sorted(_twin_effects(action, learned), key=str)]:
             if literal is not None:
                 leaf = Add(literal.atom) if literal.positive else Delete(literal.atom)
@@ -269,10 +282,32 @@ def _preconditions(action: Action) -> Iterable[Literal]:
             yield Literal(part.arg, positive=False)
 
 
-def _pattern(literal: Literal, action: Action) -> Pattern:
+def _pattern(literal: Literal, action: Action, constants: Mapping[str, tuple[str, ...]]) -> Pattern:
     types = {p.name: p.types for p in action.parameters}
-    slots = tuple(types.get(arg, arg) if is_variable(arg) else arg for arg in literal.atom.args)
-    return (literal.positive, literal.atom.predicate, slots)
+    slots: list[Slot] = []
+    for arg in literal.atom.args:
+        if is_variable(arg):
+            slots.append(types.get(arg, arg))
+        elif arg in constants and _reads(action.name, arg):
+            slots.append(OwnConstant(constants[arg]))
+        else:
+            slots.append(arg)
+    return (literal.positive, literal.atom.predicate, tuple(slots))
+
+
+def _reads(action: str, constant: str) -> bool:
+    """Whether the action's name reads the constant: each of its words begins a word of the
+    name, or one begins the other over four letters at least (polisher, do-polish)."""
+    words = _words(action)
+    own = _words(constant)
+    return bool(own) and all(
+        any(min(len(w), len(o)) >= 4 and (w.startswith(o) or o.startswith(w)) for w in words)
+        for o in own
+    )
+
+
+def _words(name: str) -> list[str]:
+    return [w for w in re.split(r"[^a-z0-9]+", name.lower()) if w]
 
 
 def _effect_literals(action: Action) -> Iterable[Literal]:
@@ -282,28 +317,29 @@ def _effect_literals(action: Action) -> Iterable[Literal]:
 
 
 def _shared_patterns(
-    learned: list[Action], read: Callable[[Action], Iterable[Literal]]
+    learned: list[Action],
+    read: Callable[[Action], Iterable[Literal]],
+    constants: Mapping[str, tuple[str, ...]],
 ) -> list[Pattern]:
     """The patterns stated by every learned action that could state them (at least two)."""
     stated: Counter[Pattern] = Counter()
     for action in learned:
-        stated.update({_pattern(lit, action) for lit in read(action)})
+        stated.update({_pattern(lit, action, constants) for lit in read(action)})
     shared = []
     for pattern, count in stated.items():
-        able = sum(1 for action in learned if _fillings(pattern, action))
+        able = sum(1 for action in learned if _fillings(pattern, action, constants))
         if count >= MIN_SHARERS and count == able:
             shared.append(pattern)
     return sorted(shared, key=repr)
 
 
-def _fillings(pattern: Pattern, action: Action) -> list[tuple[str, ...]]:
+def _fillings(
+    pattern: Pattern, action: Action, constants: Mapping[str, tuple[str, ...]]
+) -> list[tuple[str, ...]]:
     """Each way to fill the pattern's typed places with distinct parameters of exactly
-    those types (constants stay)."""
-    params = action.parameters
-    options = [
-        [p.name for p in params if p.types == slot] if isinstance(slot, tuple) else [slot]
-        for slot in pattern[2]
-    ]
+    those types (constants stay; an own constant's place takes the constant of its types
+    the action's name reads)."""
+    options = [_options(slot, action, constants) for slot in pattern[2]]
     variables = [isinstance(slot, tuple) for slot in pattern[2]]
     found = []
     for combo in product(*options):
@@ -313,8 +349,19 @@ def _fillings(pattern: Pattern, action: Action) -> list[tuple[str, ...]]:
     return found
 
 
-def _fitted(pattern: Pattern, action: Action) -> Literal | None:
-    fills = _fillings(pattern, action)
+def _options(slot: Slot, action: Action, constants: Mapping[str, tuple[str, ...]]) -> list[str]:
+    if isinstance(slot, tuple):
+        return [p.name for p in action.parameters if p.types == slot]
+    if isinstance(slot, OwnConstant):
+        own = [c for c, t in constants.items() if t == slot.types and _reads(action.name, c)]
+        return own if len(own) == 1 else []
+    return [slot]
+
+
+def _fitted(
+    pattern: Pattern, action: Action, constants: Mapping[str, tuple[str, ...]]
+) -> Literal | None:
+    fills = _fillings(pattern, action, constants)
     if len(fills) != 1:
         return None
     return Literal(Atom(pattern[1], fills[0]), positive=pattern[0])
