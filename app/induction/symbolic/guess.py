@@ -214,8 +214,7 @@ def _from_twins(action: Action, learned: list[Action], named: frozenset[str]) ->
     parameters), but those over a named predicate, a constant, or a predicate the twin
     alone changes (its own result), and those a lone twin consumes: heat, learned, lends
     clean ``(holds ?a ?o)``, not ``(not (isHot ?o))`` or ``(receptacleType ?r
-    microwavetype)``; depots' lift lends load ``(at ?x ?p)``, not the ``(available ?x)``
-    it uses up."""
+    microwavetype)``; depots' lift and drop lend load the ``(at ?x ?p)`` both need."""
     changed = {a.name: {leaf.atom.predicate for leaf in effect_leaves(a.effect)} for a in learned}
     lent = []
     twins = _twins(action, learned)
