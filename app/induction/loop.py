@@ -198,9 +198,11 @@ def believed_domain(state: LoopState, world: World) -> Domain:
 
 @dataclass(frozen=True)
 class Reported:
-    """The domain a run reports (and is scored on), with what in it was read from names."""
+    """The domain a run reports (and is scored on), the believed one it was read from, and
+    what was read from names."""
 
-    domain: Domain
+    learned: Domain  # the believed domain, as learned
+    domain: Domain  # the reported one: ``learned`` when nothing was read from names
     guessed: tuple[str, ...] = ()  # actions never seen to work, guessed whole (guess.py)
     dropped: dict[str, tuple[str, ...]] = field(default_factory=dict)  # coincidences out
 
@@ -212,12 +214,13 @@ def reported_domain(state: LoopState, world: World) -> Reported:
     nothing of. The loop plans only with the believed domain."""
     believed = believed_domain(state, world)
     if not state.config.guess_from_names or not getattr(world.semantics, "reads_names", False):
-        return Reported(believed)
+        return Reported(believed, believed)
     hypotheses = proposal_of(state, world).hypotheses
     dropped = coincidences(believed, {name: h.confirmed for name, h in hypotheses.items()})
     pruned = to_domain(believed, without(believed, dropped))
     guesses = guessed_actions(pruned)
     return Reported(
+        believed,
         to_domain(pruned, guesses),
         tuple(sorted(guesses)),
         {name: tuple(str(lit) for lit in literals) for name, literals in dropped.items()},

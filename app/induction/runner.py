@@ -16,7 +16,6 @@ from app.induction.loop import (
     Record,
     Reported,
     World,
-    believed_domain,
     proposal_of,
     reported_domain,
     run,
@@ -97,8 +96,8 @@ def induce(
 def summarise(state: LoopState, world: World, env: Environment) -> InductionResult:
     started = state.belief is not None and state.problem is not None
     # A run that failed in its first step (say, no usable goal) has learned nothing.
-    believed = believed_domain(state, world) if started else world.skeleton
-    reported = reported_domain(state, world) if started else Reported(world.skeleton)
+    skeleton = world.skeleton
+    reported = reported_domain(state, world) if started else Reported(skeleton, skeleton)
     domain = reported.domain
     problem = state.problem or Problem("inferred", world.skeleton.name, (), frozenset(), TRUE)
     f1 = evaluate(env, domain)
@@ -110,7 +109,7 @@ def summarise(state: LoopState, world: World, env: Environment) -> InductionResu
         f1=f1,
         guessed=reported.guessed,
         dropped=reported.dropped,
-        learned_f1=evaluate(env, believed) if domain != believed else f1,
+        learned_f1=evaluate(env, reported.learned) if reported.domain != reported.learned else f1,
         never_seen_false=never_seen_false(
             world.skeleton, proposal_of(state, world), state.transitions
         )

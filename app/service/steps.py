@@ -37,7 +37,7 @@ from app.db.repositories import (
     Versions,
 )
 from app.induction.evidence import Transition
-from app.induction.loop import Record, advance, reported_domain, start
+from app.induction.loop import Record, Reported, advance, reported_domain, start
 from app.induction.runner import evaluate, summarise
 from app.induction.state import LoopConfig, LoopState, Phase, Status
 from app.llm.client import LLMConfig
@@ -233,7 +233,10 @@ def _commit(
     record: Record,
 ) -> None:
     job_id, phase = message.job_id, message.phase
-    report = _f1(run, after) if phase in (Phase.INIT, Phase.UPDATE) else None
+    # The reported domain, once: its F1 against the ground truth (evaluation only, never
+    # the learner's) and its stored version.
+    reported = reported_domain(after, run.world) if phase in (Phase.INIT, Phase.UPDATE) else None
+    report = evaluate(run.env, reported.domain) if reported else None
     f1 = report.f1 if report else None
     values: dict[str, Any] = {
         "phase": str(after.phase),
@@ -260,7 +263,7 @@ def _commit(
     if run.world.caller is not None:
         for call in run.world.caller.drain():
             LLMCalls(session).add(job_id, step_id, call.to_json())
-    _store_artifacts(session, job_id, step_id, run, phase, before, after, record, f1)
+    _store_artifacts(session, job_id, step_id, phase, before, after, record, f1, reported)
 
 
 def _store_trajectory(
@@ -297,12 +300,12 @@ def _store_artifacts(
     session: Session,
     job_id: str,
     step_id: int,
-    run: Run,
     phase: Phase,
     before: LoopState,
     after: LoopState,
     record: Record,
     f1: float | None,
+    reported: Reported | None,
 ) -> None:
     versions = Versions(session)
     if phase is Phase.SAMPLE and after.iteration > before.iteration:
@@ -321,7 +324,7 @@ def _store_artifacts(
             if phase is Phase.INIT
             else f"belief update after {len(after.transitions)} executed actions"
         )
-        reported = reported_domain(after, run.world)
+        assert reported is not None  # made for every INIT and UPDATE step
         if reported.guessed:
             reason += "; guessed, never seen to work: " + ", ".join(reported.guessed)
         if reported.dropped:
@@ -348,11 +351,6 @@ def _store_artifacts(
             float(record.get("time_s", 0.0)),
             "answered from the planner cache" if record.get("cached") else "",
         )
-
-
-def _f1(run: Run, state: LoopState) -> F1Report | None:
-    """The current belief against the ground truth (evaluation only, never the learner's)."""
-    return evaluate(run.env, reported_domain(state, run.world).domain)
 
 
 def _metrics(

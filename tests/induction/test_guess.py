@@ -219,7 +219,8 @@ def test_an_llm_proposers_report_is_left_as_it_proposed() -> None:
     state = run(start(config), world, None)
     assert reported_domain(state, world).guessed
     unread = replace(world, semantics=Unread(world.semantics), cache={})
-    assert reported_domain(state, unread) == Reported(believed_domain(state, world))
+    believed = believed_domain(state, world)
+    assert reported_domain(state, unread) == Reported(believed, believed)
 
 
 def test_an_inverse_gets_neither_what_its_twin_consumes_nor_an_effect_that_goes_both_ways() -> None:

@@ -27,6 +27,7 @@ from app.pddl.model import (
     Domain,
     Effect,
     ForallEffect,
+    Formula,
     GroundAction,
     Predicate,
     Problem,
@@ -89,6 +90,11 @@ def learned_only(domain: Domain, known: Collection[str]) -> Domain:
     """The domain with only the learned actions: an untried one has no precondition, so it
     is believed applicable everywhere (and grounding it everywhere is costly)."""
     return replace(domain, actions=tuple(a for a in domain.actions if a.name in known))
+
+
+def precondition_parts(precondition: Formula) -> tuple[Formula, ...]:
+    """A precondition's top-level conjuncts (one formula that is no ``and`` is its own)."""
+    return precondition.parts if isinstance(precondition, And) else (precondition,)
 
 
 def effect_leaves(effect: Effect, *, conditional: bool = True) -> list[Add | Delete]:

@@ -41,15 +41,19 @@ The loop plans with what it learned (see ``reported_domain``).
 
 from __future__ import annotations
 
-import re
 from collections import Counter
 from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass, replace
 from itertools import product
 
-from app.induction.lifting import Literal
-from app.induction.symbolic.approach import effect_leaves
-from app.induction.symbolic.names import named_predicates, named_slots
+from app.induction.lifting import Literal, ground_atom
+from app.induction.symbolic.approach import effect_leaves, precondition_parts
+from app.induction.symbolic.names import (
+    name_words,
+    named_predicates,
+    named_slots,
+    unique_slots,
+)
 from app.induction.symbolic.semantics import Capabilities
 from app.pddl.model import (
     Action,
@@ -59,7 +63,6 @@ from app.pddl.model import (
     Atom,
     Delete,
     Domain,
-    Formula,
     Not,
     is_variable,
 )
@@ -83,7 +86,7 @@ Pattern = tuple[bool, str, tuple[Slot, ...]]
 
 def learned_nothing(action: Action) -> bool:
     """Whether the believed action is still the skeleton's: no precondition, no effect."""
-    return not _conjuncts(action.precondition) and not effect_leaves(action.effect)
+    return not precondition_parts(action.precondition) and not effect_leaves(action.effect)
 
 
 def guessed_actions(domain: Domain) -> dict[str, Action]:
@@ -103,6 +106,7 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
         for p in _shared_patterns(learned, _effect_literals, constants)
         if p[1] not in named and p not in undone
     ]
+    changed = {a.name: {leaf.atom.predicate for leaf in effect_leaves(a.effect)} for a in learned}
     negative = Capabilities.of(domain).negative
     out: dict[str, Action] = {}
     for action in domain.actions:
@@ -110,9 +114,9 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
             continue
         precondition: set[Literal] = set()
         effect: list[Add | Delete] = []
-        for predicate, fit in _one_fit(domain, action, capability=True):
+        for predicate, fit in unique_slots(domain, action, capability=True, prefer_declared=True):
             precondition.add(Literal(Atom(predicate, _names(action, fit))))
-        for predicate, fit in _one_fit(domain, action, capability=False):
+        for predicate, fit in unique_slots(domain, action, capability=False, prefer_declared=True):
             atom = Atom(predicate, _names(action, fit))
             effect.append(Add(atom))
             if negative:
@@ -121,9 +125,10 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
             literal = _fitted(pattern, action, constants)
             if literal is not None:
                 precondition.add(literal)
-        precondition |= _from_twins(action, learned, named)
+        twins = _twins(action, learned)
+        precondition |= _from_twins(twins, action, named, changed)
         lent = [_fitted(pattern, action, constants) for pattern in shared_effects]
-        for literal in [*lent, *sorted(_twin_effects(action, learned), key=str)]:
+        for literal in [*lent, *sorted(_twin_effects(twins, action), key=str)]:
             if literal is not None:
                 leaf = Add(literal.atom) if literal.positive else Delete(literal.atom)
                 if leaf not in effect:
@@ -173,7 +178,7 @@ def without(domain: Domain, dropped: Mapping[str, Collection[Literal]]) -> dict[
     for name, literals in dropped.items():
         action = domain.action(name)
         gone = {lit.formula() for lit in literals}
-        parts = tuple(p for p in _conjuncts(action.precondition) if p not in gone)
+        parts = tuple(p for p in precondition_parts(action.precondition) if p not in gone)
         out[name] = replace(action, precondition=And(parts))
     return out
 
@@ -182,44 +187,22 @@ def _named_by(domain: Domain, action: Action, *, capability: bool) -> frozenset[
     return frozenset(p for p, _ in named_slots(domain, action, capability=capability))
 
 
-def _one_fit(
-    domain: Domain, action: Action, *, capability: bool
-) -> list[tuple[str, tuple[int, ...]]]:
-    """The named predicates that fit the action's parameters one way, or one way with
-    exactly their declared types (ALFRED's ``(isClean ?o - object)`` fits every parameter
-    under the root type ``object``, and only ``?o`` is declared an ``object``)."""
-    fits: dict[str, list[tuple[int, ...]]] = {}
-    for predicate, fit in named_slots(domain, action, capability=capability):
-        fits.setdefault(predicate, []).append(fit)
-    out = []
-    for predicate, options in fits.items():
-        declared = [p.types for p in domain.predicate(predicate).parameters]
-        if len(options) > 1:
-            options = [
-                fit
-                for fit in options
-                if all(action.parameters[i].types == t for i, t in zip(fit, declared, strict=True))
-            ]
-        if len(options) == 1:
-            out.append((predicate, options[0]))
-    return out
-
-
 def _names(action: Action, fit: tuple[int, ...]) -> tuple[str, ...]:
     return tuple(action.parameters[i].name for i in fit)
 
 
-def _from_twins(action: Action, learned: list[Action], named: frozenset[str]) -> set[Literal]:
+def _from_twins(
+    twins: list[Action], action: Action, named: frozenset[str], changed: Mapping[str, set[str]]
+) -> set[Literal]:
     """The precondition literals every learned twin states (renamed to this action's
     parameters), but those over a named predicate, a constant, or a predicate the twin
-    alone changes (its own result), and those a lone twin consumes: heat, learned, lends
-    clean ``(holds ?a ?o)``, not ``(not (isHot ?o))`` or ``(receptacleType ?r
-    microwavetype)``; depots' lift and drop lend load the ``(at ?x ?p)`` both need."""
-    changed = {a.name: {leaf.atom.predicate for leaf in effect_leaves(a.effect)} for a in learned}
+    alone changes (its own result; ``changed``: what each learned action changes), and
+    those a lone twin consumes: heat, learned, lends clean ``(holds ?a ?o)``, not ``(not
+    (isHot ?o))`` or ``(receptacleType ?r microwavetype)``; depots' lift and drop lend load
+    the ``(at ?x ?p)`` both need."""
     lent = []
-    twins = _twins(action, learned)
     for twin in twins:
-        by_others = {p for a in learned if a is not twin for p in changed[a.name]}
+        by_others = {p for name, preds in changed.items() if name != twin.name for p in preds}
         own = named | (changed[twin.name] - by_others)
         # What a lone twin consumes, its inverse would need the opposite of (put-down needs
         # the block held, pick-up makes it held): not lent. Two twins are alike (up and
@@ -234,11 +217,10 @@ def _from_twins(action: Action, learned: list[Action], named: frozenset[str]) ->
     return set.intersection(*lent) if lent else set()
 
 
-def _twin_effects(action: Action, learned: list[Action]) -> set[Literal]:
+def _twin_effects(twins: list[Action], action: Action) -> set[Literal]:
     """The unconditional effects two learned twins or more all have, renamed (Overcooked's
     up and down both move the chef from ``?from`` to ``?to``: so, likely, do left and
     right, never seen to work). One twin is not enough: heat's ``(isHot ?o)`` is its own."""
-    twins = _twins(action, learned)
     if len(twins) < MIN_SHARERS:
         return set()
     return set.intersection(*(_renamed(_effect_literals(t), t, action) for t in twins))
@@ -252,7 +234,7 @@ def _renamed(literals: Iterable[Literal], twin: Action, action: Action) -> set[L
     """The twin's literals over its parameters only, in the action's parameter names."""
     names = {p.name: q.name for p, q in zip(twin.parameters, action.parameters, strict=True)}
     return {
-        Literal(Atom(lit.atom.predicate, tuple(names[a] for a in lit.atom.args)), lit.positive)
+        Literal(ground_atom(lit.atom, names), lit.positive)
         for lit in literals
         if all(a in names for a in lit.atom.args)
     }
@@ -268,13 +250,9 @@ def _signature(a: Action, untried: Action) -> tuple[object, ...]:
     return types
 
 
-def _conjuncts(formula: Formula) -> tuple[Formula, ...]:
-    return formula.parts if isinstance(formula, And) else (formula,)
-
-
 def _preconditions(action: Action) -> Iterable[Literal]:
     """The plain literals among a precondition's conjuncts (clauses are not lent)."""
-    for part in _conjuncts(action.precondition):
+    for part in precondition_parts(action.precondition):
         if isinstance(part, Atom):
             yield Literal(part)
         elif isinstance(part, Not) and isinstance(part.arg, Atom):
@@ -297,16 +275,12 @@ def _pattern(literal: Literal, action: Action, constants: Mapping[str, tuple[str
 def _reads(action: str, constant: str) -> bool:
     """Whether the action's name reads the constant: each of its words begins a word of the
     name, or one begins the other over four letters at least (polisher, do-polish)."""
-    words = _words(action)
-    own = _words(constant)
+    words = name_words(action)
+    own = name_words(constant)
     return bool(own) and all(
         any(min(len(w), len(o)) >= 4 and (w.startswith(o) or o.startswith(w)) for w in words)
         for o in own
     )
-
-
-def _words(name: str) -> list[str]:
-    return [w for w in re.split(r"[^a-z0-9]+", name.lower()) if w]
 
 
 def _effect_literals(action: Action) -> Iterable[Literal]:

@@ -27,14 +27,14 @@ MIN_VERB = 4  # shorter stems (on, at, in, hot) name too many things by chance
 RESULT_ENDINGS = ("ed", "d", "ing")
 
 
-def _words(name: str) -> list[str]:
+def name_words(name: str) -> list[str]:
     return [w for w in re.split(r"[^a-z0-9]+", name.lower()) if w]
 
 
 def _stems(predicate: str) -> tuple[str | None, set[str]]:
     """The verb a capability predicate names, and the verbs a result predicate may name
     (a predicate's first word only)."""
-    words = _words(predicate)
+    words = name_words(predicate)
     head = words[0] if words else ""
     capability = head[: -len("able")] if head.endswith("able") else None
     results = {head}
@@ -50,7 +50,7 @@ def _stems(predicate: str) -> tuple[str | None, set[str]]:
 def _names_verb(action: Action, predicate: Predicate, stem: str | None) -> bool:
     if stem is None or len(stem) < MIN_VERB:
         return False
-    words, own = _words(action.name), _words(predicate.name)
+    words, own = name_words(action.name), name_words(predicate.name)
     if not words or not own:
         return False
     if len(own) > 1:
@@ -88,13 +88,34 @@ def _named(domain: Domain, action: Action, *, capability: bool) -> list[Predicat
 def named_capabilities(domain: Domain, action: Action) -> frozenset[Literal]:
     """The capabilities, as positive precondition literals, where the types fit one way
     (an ambiguous fit, as a slice of one of two items, says nothing here)."""
-    out = set()
-    for predicate in _named(domain, action, capability=True):
-        fits = _fits(domain, action, predicate)
-        if len(fits) == 1:
-            args = tuple(action.parameters[i].name for i in fits[0])
-            out.add(Literal(Atom(predicate.name, args)))
-    return frozenset(out)
+    return frozenset(
+        Literal(Atom(predicate, tuple(action.parameters[i].name for i in fit)))
+        for predicate, fit in unique_slots(domain, action, capability=True)
+    )
+
+
+def unique_slots(
+    domain: Domain, action: Action, *, capability: bool, prefer_declared: bool = False
+) -> list[tuple[str, tuple[int, ...]]]:
+    """The capability (or result) predicates that fit the action's parameters one way, or
+    with ``prefer_declared``, one way with exactly their declared types (ALFRED's
+    ``(isClean ?o - object)`` fits every parameter under the root type ``object``, and
+    only ``?o`` is declared an ``object``)."""
+    fits: dict[str, list[tuple[int, ...]]] = {}
+    for predicate, fit in named_slots(domain, action, capability=capability):
+        fits.setdefault(predicate, []).append(fit)
+    out = []
+    for predicate, options in fits.items():
+        if prefer_declared and len(options) > 1:
+            declared = [p.types for p in domain.predicate(predicate).parameters]
+            options = [
+                fit
+                for fit in options
+                if all(action.parameters[i].types == t for i, t in zip(fit, declared, strict=True))
+            ]
+        if len(options) == 1:
+            out.append((predicate, options[0]))
+    return out
 
 
 @functools.lru_cache(maxsize=512)

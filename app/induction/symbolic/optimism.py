@@ -43,7 +43,7 @@ from app.induction.lifting import (
     literal_value,
 )
 from app.induction.modules import PlannerTally, SamplingContext, Trajectory
-from app.induction.symbolic.approach import added_atoms
+from app.induction.symbolic.approach import added_atoms, precondition_parts
 from app.induction.symbolic.names import result_slots
 from app.induction.symbolic.semantics import ActionHypothesis, Capabilities, in_doubt
 from app.pddl.checks import TOTAL_COST
@@ -232,7 +232,7 @@ def _most_general(
     anything was dropped."""
     kept = {str(lit.formula()): lit for lit in h.kept}
     required = _required(h, clauses, disjunctive, gates)
-    parts = _parts(believed.precondition)
+    parts = precondition_parts(believed.precondition)
     keep: list[Formula] = []
     dropped = False
     for part in parts:
@@ -415,7 +415,7 @@ def _droppable(
     gates: Gates,
 ) -> list[Literal]:
     """The believed precondition's kept literals that no failure proved needed."""
-    parts = {str(p) for p in _parts(believed.precondition)}
+    parts = {str(p) for p in precondition_parts(believed.precondition)}
     required = _required(h, clauses, disjunctive, gates)
     return [lit for lit in h.kept if str(lit.formula()) in parts and lit not in required]
 
@@ -469,7 +469,7 @@ def _without(
     there is no partner to need: a certain failure would have proved a dropped literal
     needed, and a doubtful one may have been a success."""
     gone = {str(lit.formula()) for lit in dropped}
-    still = {str(p) for p in _parts(believed.precondition)} - gone
+    still = {str(p) for p in precondition_parts(believed.precondition)} - gone
     options: list[frozenset[Literal]] = []
     kinds: set[Literal] = set()
     for t in failures if disjunctive else ():
@@ -487,7 +487,9 @@ def _without(
             return None
     gone |= {str(p.negated().formula()) for c in options for p in c if p.positive}
     gone |= {str(k.formula()) for k in kinds}
-    keep: list[Formula] = [p for p in _parts(believed.precondition) if str(p) not in gone]
+    keep: list[Formula] = [
+        p for p in precondition_parts(believed.precondition) if str(p) not in gone
+    ]
     variants = 1
     for clause in sorted(set(options), key=lambda c: (len(c), sorted(map(str, c)))):
         if variants * len(clause) > MAX_VARIANTS:
@@ -495,10 +497,6 @@ def _without(
         variants *= len(clause)
         keep.append(Or(tuple(lit.formula() for lit in sorted(clause, key=str))))
     return replace(believed, precondition=And(tuple(keep)))
-
-
-def _parts(precondition: Formula) -> tuple[Formula, ...]:
-    return precondition.parts if isinstance(precondition, And) else (precondition,)
 
 
 def informative(
