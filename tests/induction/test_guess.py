@@ -64,12 +64,16 @@ def test_an_untried_action_gets_its_named_capability_result_and_the_shared_situa
 
 def test_what_names_say_nothing_of_and_no_pattern_fits_one_way_is_not_guessed() -> None:
     domain = with_learned(household_truth(), LEARNED)
-    # "hot" is no word of heatobject: no effect, nor its negation, is guessed.
+    # Heating makes a thing hot: English's irregular result, read as a named one.
     assert lines(domain, "heatobject") == {
         "(atlocation ?a ?l)",
         "(receptacleatlocation ?r ?l)",
         "(heatable ?o)",
+        "(not (ishot ?o))",
+        "(ishot ?o)",
     }
+    # What no name reads (heat's microwave, a constant) is not guessed.
+    assert not any("microwave" in line for line in lines(domain, "heatobject"))
     # Two items: which one is sliced, which one is sliceable, which one is at the place?
     assert lines(domain, "sliceobject") == {"(atlocation ?a ?l)"}
 
@@ -189,9 +193,7 @@ def test_what_two_twins_both_do_is_lent_as_an_effect() -> None:
     truth = make_environment("overcooked", {}).ground_truth().domain
     learned = tuple(a.name for a in truth.actions if a.name not in ("left", "right"))
     left = guessed_actions(with_learned(truth, learned))["left"]
-    # Up and down both move the chef from ?from to ?to; which way is left is no one's
-    # to say ((north ...) differs between them, so is not lent).
-    assert left.precondition == And((Atom("at", ("?a", "?from")),))
+    # Up and down both move the chef from ?from to ?to.
     assert isinstance(left.effect, AndEffect)
     assert set(left.effect.parts) == {
         Add(Atom("at", ("?a", "?to"))),
@@ -200,6 +202,29 @@ def test_what_two_twins_both_do_is_lent_as_an_effect() -> None:
     # One twin is not enough: clean, with heat alone learned, is not lent (isHot ?o).
     house = with_learned(household_truth(), (*LEARNED, "heatobject"))
     assert "(ishot ?o)" not in lines(house, "cleanobject")
+
+
+def test_which_way_an_untried_move_runs_is_read_from_the_directions_its_twins_name() -> None:
+    truth = make_environment("overcooked", {}).ground_truth().domain
+    learned = tuple(a.name for a in truth.actions if a.name not in ("left", "right"))
+    guessed = guessed_actions(with_learned(truth, learned))
+    # Up needs (north ?from ?to), down (north ?to ?from): a relation says where ?to lies
+    # from ?from, so right needs (east ?from ?to) and left, the other way, (east ?to ?from).
+    assert guessed["left"].precondition == And(
+        (Atom("at", ("?a", "?from")), Atom("east", ("?to", "?from")))
+    )
+    assert Atom("east", ("?from", "?to")) in guessed["right"].precondition.parts
+    # A lone twin lends no relation as it is: down, with only up learned, runs the other way.
+    down = guessed_actions(with_learned(truth, ("up",)))["down"]
+    assert Atom("north", ("?to", "?from")) in down.precondition.parts
+    assert Atom("north", ("?from", "?to")) not in down.precondition.parts
+    # Several relations along the axis (floortile's left and right): the one named the
+    # move's way, in the order its learned twin reads its own.
+    tiles = parse_domain((BENCHMARKS / "floortile" / "domain.pddl").read_text())
+    parts = guessed_actions(with_learned(tiles, ("up", "down", "right")))["left"].precondition
+    assert Atom("left", ("?y", "?x")) in parts.parts
+    relations = {a.predicate for a in parts.parts if isinstance(a, Atom)}
+    assert not relations & {"right", "up", "down"}
 
 
 class Unread:

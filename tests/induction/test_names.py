@@ -43,8 +43,9 @@ def test_a_predicate_named_verb_able_is_a_capability_over_the_one_fitting_parame
 def test_a_result_is_named_is_verb_or_verb_ed_and_short_or_unrelated_stems_say_nothing() -> None:
     assert result_slots(HOUSE, HOUSE.action("cleanobject")) == (("isclean", (3,)),)
     assert result_slots(HOUSE, HOUSE.action("openobject")) == (("opened", (2,)),)
-    # ishot is no word of "heatobject": nothing is guessed (an LLM would; names cannot).
-    assert result_slots(HOUSE, HOUSE.action("heatobject")) == ()
+    # ishot is no word of "heatobject", but English makes "hot" of heating (an irregular
+    # result, see IRREGULAR_RESULTS).
+    assert result_slots(HOUSE, HOUSE.action("heatobject")) == (("ishot", (3,)),)
 
 
 def test_an_ambiguous_fit_is_no_capability_but_either_slot_may_be_the_result() -> None:

@@ -49,6 +49,7 @@ from itertools import product
 from app.induction.lifting import Literal, ground_atom
 from app.induction.symbolic.approach import effect_leaves, precondition_parts
 from app.induction.symbolic.names import (
+    direction,
     name_words,
     named_predicates,
     named_slots,
@@ -127,6 +128,12 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
                 precondition.add(literal)
         twins = _twins(action, learned)
         precondition |= _from_twins(twins, action, named, changed)
+        compass = _compass_relations(domain, twins, action)
+        if compass is not None:
+            # Which way a relation runs is the names' to say, not a twin's (up's
+            # (north ?from ?to) is down's (north ?to ?from)).
+            precondition = {p for p in precondition if direction(p.atom.predicate) is None}
+            precondition |= compass
         lent = [_fitted(pattern, action, constants) for pattern in shared_effects]
         for literal in [*lent, *sorted(_twin_effects(twins, action), key=str)]:
             if literal is not None:
@@ -224,6 +231,54 @@ def _twin_effects(twins: list[Action], action: Action) -> set[Literal]:
     if len(twins) < MIN_SHARERS:
         return set()
     return set.intersection(*(_renamed(_effect_literals(t), t, action) for t in twins))
+
+
+def _compass_relations(domain: Domain, twins: list[Action], action: Action) -> set[Literal] | None:
+    """For an action whose name says a direction, the relation it likely needs, read from
+    learned twins that say directions too: Overcooked's up needs ``(north ?from ?to)`` and
+    down ``(north ?to ?from)``, so a relation names where ``?to`` lies from ``?from``, and
+    left, never seen to work, needs ``(east ?to ?from)``. The relation is the one of the
+    same types along the action's axis (the one named the action's way, if several are).
+    None when the name says no direction; empty when the twins say nothing or disagree."""
+    own = direction(action.name)
+    if own is None:
+        return None
+    read: set[Literal] = set()
+    for twin in twins:
+        theirs = direction(twin.name)
+        if theirs is None:
+            continue
+        for lit in _preconditions(twin):
+            said = direction(lit.atom.predicate)
+            renamed = _renamed([lit], twin, action)
+            if not (lit.positive and len(lit.atom.args) == 2 and renamed):
+                continue
+            if said is None or said[0] != theirs[0]:
+                continue
+            args = next(iter(renamed)).atom.args
+            forward = args if theirs[1] * said[1] == 1 else args[::-1]
+            types = tuple(p.types for p in domain.predicate(lit.atom.predicate).parameters)
+            relation = _relation_along(domain, own, types)
+            if relation is not None:
+                name, way = relation
+                read.add(Literal(Atom(name, forward if way == own[1] else forward[::-1])))
+    return read if len({lit.atom.predicate for lit in read}) == len(read) else set()
+
+
+def _relation_along(
+    domain: Domain, heading: tuple[str, int], types: tuple[tuple[str, ...], ...]
+) -> tuple[str, int] | None:
+    """The relation over ``types`` whose name says a direction along the heading's axis:
+    the only one, or the only one named the heading's way (floortile's left and right)."""
+    along = []
+    for predicate in domain.predicates:
+        said = direction(predicate.name)
+        typed = tuple(p.types for p in predicate.parameters) == types
+        if said is not None and said[0] == heading[0] and typed:
+            along.append((predicate.name, said[1]))
+    if len(along) > 1:
+        along = [(name, way) for name, way in along if way == heading[1]]
+    return along[0] if len(along) == 1 else None
 
 
 def _twins(action: Action, learned: list[Action]) -> list[Action]:

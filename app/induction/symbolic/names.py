@@ -25,10 +25,40 @@ from app.pddl.model import Action, Atom, Domain, Predicate
 
 MIN_VERB = 4  # shorter stems (on, at, in, hot) name too many things by chance
 RESULT_ENDINGS = ("ed", "d", "ing")
+# Results English does not make by an ending, with the verb that makes them: heating makes
+# a thing hot (ALFRED's HeatObject and isHot), as any reader of the names knows.
+IRREGULAR_RESULTS = {
+    "hot": "heat",
+    "cold": "cool",
+    "lit": "light",
+    "full": "fill",
+    "frozen": "freeze",
+    "broken": "break",
+}
+
+# The directions a grid's names say, as an axis and a way along it: a skeleton may name its
+# moves by one set of words and its relations by another (Overcooked's up and left move
+# along (north ?c ?d) and (east ?c ?d)).
+COMPASS = {
+    "up": ("vertical", 1),
+    "north": ("vertical", 1),
+    "down": ("vertical", -1),
+    "south": ("vertical", -1),
+    "right": ("horizontal", 1),
+    "east": ("horizontal", 1),
+    "left": ("horizontal", -1),
+    "west": ("horizontal", -1),
+}
 
 
 def name_words(name: str) -> list[str]:
     return [w for w in re.split(r"[^a-z0-9]+", name.lower()) if w]
+
+
+def direction(name: str) -> tuple[str, int] | None:
+    """The one direction a name says (``up``, ``move-west``, ``east``), else None."""
+    said = {COMPASS[w] for w in name_words(name) if w in COMPASS}
+    return said.pop() if len(said) == 1 else None
 
 
 def _stems(predicate: str) -> tuple[str | None, set[str]]:
@@ -44,6 +74,8 @@ def _stems(predicate: str) -> tuple[str | None, set[str]]:
         for ending in RESULT_ENDINGS:
             if word.endswith(ending):
                 results.add(word[: -len(ending)])
+        if word in IRREGULAR_RESULTS:
+            results.add(IRREGULAR_RESULTS[word])
     return capability, results
 
 
