@@ -5,6 +5,7 @@ Run by hand (not a test), e.g.
     .venv/bin/python bench/induction.py --mode full
     .venv/bin/python bench/induction.py --mode masked --mask 0.2
     .venv/bin/python bench/induction.py --mode ablations --domains blocksworld,gripper
+    .venv/bin/python bench/induction.py --mode ablations --masked --switches problem_check
     .venv/bin/python bench/induction.py --mode full --seeds 3   # loop seeds 0, 1, 2
     .venv/bin/python bench/induction.py --mode learn   # full, learning on past the goal
 
@@ -131,9 +132,19 @@ def jobs(args: argparse.Namespace, domains: list[str]) -> list[Job]:
             options = {"observability": "masked", "mask_fraction": args.mask, "seed": seed}
             out += [(d, f"masked {args.mask:.0%}", options, base) for d in domains]
         else:
+            # Under --masked the switches that act only on what was hidden (the problem
+            # check, persistence) act at all.
+            view = (
+                {"observability": "masked", "mask_fraction": args.mask, "seed": seed}
+                if args.masked
+                else {}
+            )
             for d in domains:
-                out.append((d, "all on", {}, base))
-                out += [(d, f"no {a.replace('_', ' ')}", {}, {**base, a: False}) for a in ABLATIONS]
+                out.append((d, "all on", view, base))
+                out += [
+                    (d, f"no {a.replace('_', ' ')}", view, {**base, a: False})
+                    for a in args.switches
+                ]
     return out
 
 
@@ -195,7 +206,7 @@ def per_domain_lines(rows: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
-def main() -> None:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mode", choices=("full", "learn", "masked", "ablations"), default="full")
     parser.add_argument("--mask", type=float, default=0.2)
@@ -206,6 +217,15 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="the first seed")
     parser.add_argument("--seeds", type=int, default=1, help="how many seeds, from --seed")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--switches",
+        type=lambda text: tuple(a.strip().replace("-", "_") for a in text.split(",")),
+        default=ABLATIONS,
+        help=f"--mode ablations: the switches turned off in turn (default: {','.join(ABLATIONS)})",
+    )
+    parser.add_argument(
+        "--masked", action="store_true", help="--mode ablations under the --mask observability"
+    )
     parser.add_argument("--out", type=Path, default=ROOT / "bench" / "results")
     parser.add_argument(
         "--from-csv",
@@ -215,9 +235,17 @@ def main() -> None:
         help="run nothing: write the tables of --mode from rows these runs recorded "
         "(seeds swept at different times, say)",
     )
+    return parser
+
+
+def main() -> None:
+    parser = build_parser()
     args = parser.parse_args()
     if args.seeds < 1:
         parser.error("--seeds must be at least 1")
+    unknown = [a for a in args.switches if a not in ABLATIONS]
+    if unknown:
+        parser.error(f"unknown switch {unknown[0]!r}; known: {', '.join(ABLATIONS)}")
     if args.from_csv:
         write_tables(args, recorded_rows(args.from_csv, parser), started=None)
         return
@@ -239,14 +267,15 @@ def write_tables(
 ) -> None:
     """The mode's .csv and .md; ``started`` None when the rows were read, not run."""
     args.out.mkdir(parents=True, exist_ok=True)
-    stem = args.out / f"induction-{args.mode}"
+    name = f"{args.mode}-masked" if args.mode == "ablations" and args.masked else args.mode
+    stem = args.out / f"induction-{name}"
     with open(f"{stem}.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=FIELDS)
         writer.writeheader()
         writer.writerows(rows)
     command = "python bench/induction.py " + " ".join(sys.argv[1:])
     text = [
-        f"# Induction benchmark: {args.mode}",
+        f"# Induction benchmark: {name}",
         "",
         f"`{command}` on {datetime.now(UTC):%Y-%m-%d %H:%M} UTC, {platform.machine()}, "
         f"Python {platform.python_version()}; symbolic backends, p01 of each domain, "

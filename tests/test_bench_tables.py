@@ -71,3 +71,27 @@ def test_learn_mode_learns_on_past_the_goal_and_records_when_it_was_reached(
     assert values["goal"] == "True" and values["status"] == "succeeded"
     # The goal came first, then the run went on to the step budget.
     assert int(values["goal_nes"]) < int(values["nes"]) == 40
+
+
+def test_an_ablation_sweep_turns_off_the_switches_asked_under_the_view_asked() -> None:
+    sys.path.insert(0, str(ROOT / "bench"))
+    try:
+        import induction  # the benchmark script, imported for its job list
+    finally:
+        sys.path.remove(str(ROOT / "bench"))
+    parser_args = [
+        "--mode", "ablations", "--masked", "--switches", "problem-check", "--wall", "9",
+    ]  # fmt: skip
+    args = induction.build_parser().parse_args(parser_args)
+    jobs = induction.jobs(args, ["gripper"])
+    assert [setting for _, setting, _, _ in jobs] == ["all on", "no problem check"]
+    view = {"observability": "masked", "mask_fraction": 0.2, "seed": 0}
+    assert all(options == view for _, _, options, _ in jobs)
+    assert jobs[1][3]["problem_check"] is False and "problem_check" not in jobs[0][3]
+    unknown = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "induction.py"), "--switches", "nope"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert unknown.returncode == 2 and "unknown switch 'nope'" in unknown.stderr
