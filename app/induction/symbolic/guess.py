@@ -127,13 +127,14 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
             if literal is not None:
                 precondition.add(literal)
         twins = _twins(action, learned)
-        precondition |= _from_twins(twins, action, named, changed)
+        from_twins = _from_twins(twins, action, named, changed)
         compass = _compass_relations(domain, twins, action)
         if compass is not None:
             # Which way a relation runs is the names' to say, not a twin's (up's
             # (north ?from ?to) is down's (north ?to ?from)).
-            precondition = {p for p in precondition if direction(p.atom.predicate) is None}
-            precondition |= compass
+            from_twins = {p for p in from_twins if direction(p.atom.predicate) is None}
+            from_twins |= compass
+        precondition |= from_twins
         lent = [_fitted(pattern, action, constants) for pattern in shared_effects]
         for literal in [*lent, *sorted(_twin_effects(twins, action), key=str)]:
             if literal is not None:
