@@ -24,7 +24,9 @@ them in from commonsense; this reads what the skeleton and the learned actions s
   likely makes ``(busy lathe)``;
 - a learned twin, of the same parameter types in the same order (and, untyped, the same
   parameter names): what every twin needs, but its named, constant or own results, and
-  the effects two twins or more share (Overcooked's up and down lend left and right).
+  the effects two twins or more share (Overcooked's up and down lend left and right),
+  and for a move whose name says a direction, the relation read by the compass from the
+  twins' (up's ``(north ?from ?to)`` makes left's ``(east ?to ?from)``).
 
 Untyped skeletons yield little: a pattern must fit one way.
 

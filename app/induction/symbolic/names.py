@@ -8,6 +8,10 @@ Two readings, both from a predicate named after the action's verb:
 - a *result*, ``is<verb>``, ``<verb>ed``, ``<verb>d``, ``<verb>ing`` or the verb itself
   (``isclean``, ``opened``, ``boarded``, ``lifting``, barman's ``clean``): a likely add effect.
 
+A result English makes irregularly is read too (``isHot`` for ``HeatObject``; see
+IRREGULAR_RESULTS), and so are compass words (``direction``: up and north one way along
+one axis, down and south the other), for which way a move's relation runs (guess.py).
+
 The verb is the action name's first word, or where the name is one word (ALFRED's
 ``cleanobject``), its beginning; a predicate of several words must agree with the action's
 other words. Only a predicate whose parameters fit the action's in exactly one way (by
