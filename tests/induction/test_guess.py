@@ -13,6 +13,7 @@ from app.induction.loop import Reported, believed_domain, reported_domain, run, 
 from app.induction.runner import induce
 from app.induction.state import LoopConfig
 from app.induction.symbolic.guess import coincidences, guessed_actions, learned_nothing, without
+from app.metrics import action_paths
 from app.pddl.model import Add, And, AndEffect, Atom, Delete, Domain
 from app.pddl.parser import parse_domain
 from app.pddl.writer import write_action
@@ -266,3 +267,14 @@ def test_an_actions_own_constant_fills_a_pattern_of_own_constants() -> None:
     assert isinstance(lathe.effect, AndEffect)
     assert Add(Atom("busy", ("lathe",))) in lathe.effect.parts
     assert Add(Atom("busy", ("polisher",))) not in lathe.effect.parts
+
+
+def test_an_action_named_as_undoing_a_learned_twin_needs_what_it_makes_and_reverses_it() -> None:
+    truth = make_environment("blocksworld", {"task": 2}).ground_truth().domain
+    # Robot task 2 reaches its goal without pickup: putdown, its undoing twin by name,
+    # needs the block held and makes it clear, on the table, the hand empty.
+    pickup = guessed_actions(with_learned(truth, ("putdown", "stack", "unstack")))["pickup"]
+    assert sorted(action_paths(pickup)) == sorted(action_paths(truth.action("pickup")))
+    # Stack and unstack, by the prefix; what stack needed and kept would be needed too.
+    unstack = guessed_actions(with_learned(truth, ("pickup", "putdown", "stack")))["unstack"]
+    assert sorted(action_paths(unstack)) == sorted(action_paths(truth.action("unstack")))

@@ -55,6 +55,7 @@ from app.induction.symbolic.names import (
     name_words,
     named_predicates,
     named_slots,
+    undoes,
     unique_slots,
 )
 from app.induction.symbolic.semantics import Capabilities
@@ -129,6 +130,12 @@ def guessed_actions(domain: Domain) -> dict[str, Action]:
             if literal is not None:
                 precondition.add(literal)
         twins = _twins(action, learned)
+        inverse = next((t for t in twins if undoes(t.name, action.name)), None)
+        if inverse is not None:
+            needs, reversal = _undoing(inverse, action)
+            precondition |= needs
+            effect += [leaf for leaf in reversal if leaf not in effect]
+            twins = [t for t in twins if t is not inverse]
         from_twins = _from_twins(twins, action, named, changed)
         compass = _compass_relations(domain, twins, action)
         if compass is not None:
@@ -234,6 +241,24 @@ def _twin_effects(twins: list[Action], action: Action) -> set[Literal]:
     if len(twins) < MIN_SHARERS:
         return set()
     return set.intersection(*(_renamed(_effect_literals(t), t, action) for t in twins))
+
+
+def _undoing(inverse: Action, action: Action) -> tuple[set[Literal], list[Add | Delete]]:
+    """What an action needs and does whose name says it undoes a learned twin (unstack
+    undoes stack): it needs what the twin makes and what the twin needed and kept, and it
+    makes what the twin used up and undoes what the twin made. Stack needs ``(holding ?x)``
+    and ``(clear ?y)``, uses both up and makes ``(on ?x ?y)``, ``(clear ?x)``,
+    ``(handempty)``: so unstack needs those three and makes the first two again."""
+    made = [lit for lit in _effect_literals(inverse) if lit.positive]
+    used = {lit.negated() for lit in _effect_literals(inverse) if not lit.positive}
+    kept = [lit for lit in _preconditions(inverse) if lit.positive and lit not in used]
+    needs = _renamed([*made, *kept], inverse, action)
+    leaves: list[Add | Delete] = []
+    for lit in sorted(_renamed(used, inverse, action), key=str):
+        leaves.append(Add(lit.atom))
+    for lit in sorted(_renamed(made, inverse, action), key=str):
+        leaves.append(Delete(lit.atom))
+    return needs, leaves
 
 
 def _compass_relations(domain: Domain, twins: list[Action], action: Action) -> set[Literal] | None:

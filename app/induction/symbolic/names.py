@@ -55,6 +55,12 @@ COMPASS = {
 }
 
 
+# Verbs whose actions undo each other, as a reader of the names knows (stack and unstack,
+# load and unload are read from the prefix).
+OPPOSITE_VERBS = (("pick", "put"), ("open", "close"), ("lift", "drop"), ("attach", "detach"))
+UNDOING_PREFIXES = ("un", "dis")
+
+
 def name_words(name: str) -> list[str]:
     return [w for w in re.split(r"[^a-z0-9]+", name.lower()) if w]
 
@@ -63,6 +69,22 @@ def direction(name: str) -> tuple[str, int] | None:
     """The one direction a name says (``up``, ``move-west``, ``east``), else None."""
     said = {COMPASS[w] for w in name_words(name) if w in COMPASS}
     return said.pop() if len(said) == 1 else None
+
+
+def undoes(name: str, other: str) -> bool:
+    """Whether the names say the two actions undo each other: one verb is the other's with
+    an undoing prefix (``unstack``, ``unload-truck``), or the verbs are opposites
+    (``pickup`` and ``putdown``, ``PickupObject`` and ``PutObject``); the other words alike."""
+    words, others = name_words(name), name_words(other)
+    if not words or not others or words[1:] != others[1:]:
+        return False
+    a, b = words[0], others[0]
+    if any(a == p + b or b == p + a for p in UNDOING_PREFIXES):
+        return True
+    return any(
+        (a.startswith(x) and b.startswith(y)) or (a.startswith(y) and b.startswith(x))
+        for x, y in OPPOSITE_VERBS
+    )
 
 
 def _stems(predicate: str) -> tuple[str | None, set[str]]:
