@@ -122,6 +122,7 @@ def jobs(args: argparse.Namespace, domains: list[str]) -> list[Job]:
             "max_iterations": args.max_iterations,
             "seed": seed,
         }
+        masked = {"observability": "masked", "mask_fraction": args.mask, "seed": seed}
         if args.mode == "full":
             out += [(d, "full", {}, base) for d in domains]
         elif args.mode == "learn":
@@ -129,16 +130,11 @@ def jobs(args: argparse.Namespace, domains: list[str]) -> list[Job]:
             learn = {**base, "explore_after_goal": True}
             out += [(d, "learning past the goal", {}, learn) for d in domains]
         elif args.mode == "masked":
-            options = {"observability": "masked", "mask_fraction": args.mask, "seed": seed}
-            out += [(d, f"masked {args.mask:.0%}", options, base) for d in domains]
+            out += [(d, f"masked {args.mask:.0%}", masked, base) for d in domains]
         else:
             # Under --masked the switches that act only on what was hidden (the problem
             # check, persistence) act at all.
-            view = (
-                {"observability": "masked", "mask_fraction": args.mask, "seed": seed}
-                if args.masked
-                else {}
-            )
+            view = masked if args.masked else {}
             for d in domains:
                 out.append((d, "all on", view, base))
                 out += [

@@ -249,8 +249,9 @@ def _undoing(inverse: Action, action: Action) -> tuple[set[Literal], list[Add | 
     makes what the twin used up and undoes what the twin made. Stack needs ``(holding ?x)``
     and ``(clear ?y)``, uses both up and makes ``(on ?x ?y)``, ``(clear ?x)``,
     ``(handempty)``: so unstack needs those three and makes the first two again."""
-    made = [lit for lit in _effect_literals(inverse) if lit.positive]
-    used = {lit.negated() for lit in _effect_literals(inverse) if not lit.positive}
+    effects = list(_effect_literals(inverse))
+    made = [lit for lit in effects if lit.positive]
+    used = {lit.negated() for lit in effects if not lit.positive}
     kept = [lit for lit in _preconditions(inverse) if lit.positive and lit not in used]
     needs = _renamed([*made, *kept], inverse, action)
     leaves: list[Add | Delete] = []
@@ -278,10 +279,10 @@ def _compass_relations(domain: Domain, twins: list[Action], action: Action) -> s
             continue
         for lit in _preconditions(twin):
             said = direction(lit.atom.predicate)
-            renamed = _renamed([lit], twin, action)
-            if not (lit.positive and len(lit.atom.args) == 2 and renamed):
+            if not lit.positive or len(lit.atom.args) != 2 or said is None:
                 continue
-            if said is None or said[0] != theirs[0]:
+            renamed = _renamed([lit], twin, action)
+            if not renamed or said[0] != theirs[0]:
                 continue
             args = next(iter(renamed)).atom.args
             forward = args if theirs[1] * said[1] == 1 else args[::-1]
