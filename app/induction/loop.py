@@ -37,7 +37,12 @@ from app.induction.modules import (
 )
 from app.induction.persistence import PersistentViews
 from app.induction.state import LoopConfig, LoopState, Phase, Status
-from app.induction.symbolic.guess import coincidences, guessed_actions, without
+from app.induction.symbolic.guess import (
+    coincidences,
+    guessed_actions,
+    not_needed_to_undo,
+    without,
+)
 from app.induction.symbolic.problem import with_first_sight
 from app.induction.symbolic.semantics import SemanticsProposal
 from app.llm.calls import LLMCaller
@@ -210,13 +215,16 @@ class Reported:
 def reported_domain(state: LoopState, world: World) -> Reported:
     """The believed domain, and where the config asks for it and the semantics are the
     symbolic backend's, read with the skeleton's names where the data leaves a choice
-    (guess.py): coincidental capabilities dropped, a guess for each action it learned
-    nothing of. The loop plans only with the believed domain."""
+    (guess.py): coincidental capabilities and literals an undoing needs not dropped, a
+    guess for each action it learned nothing of. The loop plans only with the believed domain."""
     believed = believed_domain(state, world)
     if not state.config.guess_from_names or not getattr(world.semantics, "reads_names", False):
         return Reported(believed, believed)
     hypotheses = proposal_of(state, world).hypotheses
-    dropped = coincidences(believed, {name: h.confirmed for name, h in hypotheses.items()})
+    confirmed = {name: h.confirmed for name, h in hypotheses.items()}
+    dropped = coincidences(believed, confirmed)
+    for name, literals in not_needed_to_undo(believed, state.transitions, confirmed).items():
+        dropped[name] = tuple(dict.fromkeys((*dropped.get(name, ()), *literals)))
     pruned = to_domain(believed, without(believed, dropped))
     guesses = guessed_actions(pruned)
     return Reported(

@@ -8,13 +8,20 @@ from typing import Any
 
 from app.envs import make_environment
 from app.induction.backends import build_world
+from app.induction.evidence import Snapshot, Transition, atom_from_text
 from app.induction.lifting import Literal
 from app.induction.loop import Reported, believed_domain, reported_domain, run, start
 from app.induction.runner import induce
 from app.induction.state import LoopConfig
-from app.induction.symbolic.guess import coincidences, guessed_actions, learned_nothing, without
+from app.induction.symbolic.guess import (
+    coincidences,
+    guessed_actions,
+    learned_nothing,
+    not_needed_to_undo,
+    without,
+)
 from app.metrics import action_paths
-from app.pddl.model import Add, And, AndEffect, Atom, Delete, Domain
+from app.pddl.model import Add, And, AndEffect, Atom, Delete, Domain, GroundAction
 from app.pddl.parser import parse_domain
 from app.pddl.writer import write_action
 from tests.conftest import BENCHMARKS
@@ -278,3 +285,51 @@ def test_an_action_named_as_undoing_a_learned_twin_needs_what_it_makes_and_rever
     # Stack and unstack, by the prefix; what stack needed and kept would be needed too.
     unstack = guessed_actions(with_learned(truth, ("pickup", "putdown", "stack")))["unstack"]
     assert sorted(action_paths(unstack)) == sorted(action_paths(truth.action("unstack")))
+
+
+def _state(*atoms: str) -> Snapshot:
+    return Snapshot(frozenset(atom_from_text(a) for a in atoms))
+
+
+def _unstack_a_from_b(after: Snapshot) -> Transition:
+    """Unstack a from b, where b stands on c: as learned when ``after`` holds exactly the
+    learned changes."""
+    before = _state("(on a b)", "(on b c)", "(ontable c)", "(clear a)", "(handempty)")
+    return Transition(GroundAction("unstack", ("a", "b")), before, after)
+
+
+def test_a_literal_seen_false_just_after_the_twin_it_undoes_worked_is_not_needed() -> None:
+    truth = make_environment("blocksworld", {"task": 1}).ground_truth().domain
+    stack = truth.action("stack")
+    assert isinstance(stack.precondition, And)
+    onto_table_blocks = replace(
+        stack, precondition=And((*stack.precondition.parts, Atom("ontable", ("?y",))))
+    )
+    domain = replace(
+        truth, actions=tuple(onto_table_blocks if a.name == "stack" else a for a in truth.actions)
+    )
+    ontable_y = Literal(Atom("ontable", ("?y",)))
+    as_learned = _state("(holding a)", "(clear b)", "(on b c)", "(ontable c)")
+    # Stack, seen to work onto blocks on the table only, kept (ontable ?y); unstack, which
+    # stack undoes, left b off the table: stacking a back onto b needs no table under b.
+    assert not_needed_to_undo(domain, [_unstack_a_from_b(as_learned)], {}) == {
+        "stack": (ontable_y,)
+    }
+    assert not_needed_to_undo(domain, [_unstack_a_from_b(as_learned)], {"stack": [ontable_y]}) == {}
+    # A twin's success that went otherwise than learned (a slip: a on the table) or where
+    # the literal was hidden says nothing.
+    slipped = _state("(ontable a)", "(clear a)", "(clear b)", "(on b c)", "(ontable c)")
+    hidden = Snapshot(as_learned.true_atoms, frozenset({atom_from_text("(ontable b)")}))
+    assert not_needed_to_undo(domain, [_unstack_a_from_b(slipped)], {}) == {}
+    assert not_needed_to_undo(domain, [_unstack_a_from_b(hidden)], {}) == {}
+    # The true domain keeps all it needs: nothing of it is false after an unstack.
+    assert not_needed_to_undo(truth, [_unstack_a_from_b(as_learned)], {}) == {}
+
+
+def test_a_robot_run_with_slips_reports_stack_without_the_table_its_successes_had() -> None:
+    env = make_environment("blocksworld", {"task": 1, "seed": 1, "failure_rate": 0.1})
+    result = induce(env, LoopConfig(seed=1, hard_evidence=False, max_steps=300, max_wall_s=60))
+    assert result.goal_reached
+    assert result.dropped == {"stack": ("(ontable ?y)",)}
+    assert result.f1 is not None and result.f1.f1 == 1.0
+    assert result.learned_f1 is not None and result.learned_f1.f1 < 1.0

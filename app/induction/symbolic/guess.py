@@ -38,6 +38,15 @@ coincidence, and an action's capability is read from its own name; so the report
 unless a failure confirmed it (it alone was false there) or the action undoes what the
 naming action makes (close undoes open's ``opened``, so may need ``openable``).
 
+**Not needed to undo.** What an action does, the action its name says undoes it can undo
+right after (``names.undoes``): so a state just after a learned twin worked is one where
+its undoing applies. A literal of the undoing action seen false there is no precondition
+of it, unless a failure confirmed it: stack, seen to work only onto blocks on the table,
+keeps ``(ontable ?y)``, but every unstack from a block that stood on another left ``?y``
+off the table. Only the twin's successes that went as learned count (every change one of
+its learned unconditional effects, none missing): a block that slipped off the robot's
+gripper is no undoable outcome.
+
 The loop plans with what it learned (see ``reported_domain``).
 """
 
@@ -48,7 +57,8 @@ from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass, replace
 from itertools import product
 
-from app.induction.lifting import Literal, ground_atom
+from app.induction.evidence import Snapshot, Transition
+from app.induction.lifting import Literal, binding, ground_atom
 from app.induction.symbolic.approach import effect_leaves, precondition_parts
 from app.induction.symbolic.names import (
     direction,
@@ -187,6 +197,50 @@ def coincidences(
         if dropped:
             out[action.name] = dropped
     return out
+
+
+def not_needed_to_undo(
+    domain: Domain,
+    transitions: Iterable[Transition],
+    confirmed: Mapping[str, Collection[Literal]],
+) -> dict[str, tuple[Literal, ...]]:
+    """Per learned action, the precondition literals seen false just after a learned twin
+    it undoes worked as learned (see above); ``confirmed`` as for ``coincidences``."""
+    learned = [a for a in domain.actions if not learned_nothing(a)]
+    done = [t for t in transitions if t.succeeded]
+    out: dict[str, tuple[Literal, ...]] = {}
+    for action in learned:
+        inverses = [twin for twin in _twins(action, learned) if undoes(twin.name, action.name)]
+        kept = confirmed.get(action.name, ())
+        open_ = [lit for lit in _preconditions(action) if lit not in kept and not lit.equality]
+        dropped = set()
+        for inverse in inverses:
+            made = effect_leaves(inverse.effect, conditional=False)
+            if len(made) != len(effect_leaves(inverse.effect)):
+                continue  # a conditional outcome: which changes were the twin's is unclear
+            for t in done:
+                if t.action.name == inverse.name and _went_as_learned(inverse, made, t):
+                    # The twin's arguments, in this action's parameters (twins: by position).
+                    names = binding(action, t.action)
+                    dropped |= {lit for lit in open_ if _seen_false(lit, names, t.after)}
+        if dropped:
+            out[action.name] = tuple(lit for lit in open_ if lit in dropped)
+    return out
+
+
+def _went_as_learned(action: Action, made: list[Add | Delete], t: Transition) -> bool:
+    """Whether every change seen was one of the action's learned effects and no learned
+    effect was seen not to happen."""
+    names = binding(action, t.action)
+    leaves = {(ground_atom(leaf.atom, names), isinstance(leaf, Add)) for leaf in made}
+    changed = {(atom, atom in t.after.true_atoms) for atom in t.shown_changes}
+    missed = any(t.after.value(atom) == (not adds) for atom, adds in leaves)
+    return changed <= leaves and not missed
+
+
+def _seen_false(literal: Literal, names: Mapping[str, str], seen: Snapshot) -> bool:
+    value = seen.value(ground_atom(literal.atom, names))
+    return value is not None and value != literal.positive
 
 
 def without(domain: Domain, dropped: Mapping[str, Collection[Literal]]) -> dict[str, Action]:
