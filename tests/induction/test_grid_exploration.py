@@ -16,6 +16,7 @@ from app.induction.symbolic.sampler import (
     NAMED_PRIOR,
     _path_to_novelty,
     _prior,
+    _SeenStates,
     _sibling_literals,
     explore,
 )
@@ -123,6 +124,17 @@ def test_the_walk_to_the_nearest_state_never_seen() -> None:
     assert nowhere_new == ()
 
 
+def test_under_a_partial_view_a_state_is_seen_where_a_view_agrees_with_it_wherever_it_saw() -> None:
+    c1, c2, lit = Atom("at", ("c1",)), Atom("at", ("c2",)), Atom("lit", ("c2",))
+    # The view saw the agent at c1, not at c2, and nothing of the lamp at c2.
+    view = Snapshot(frozenset({c1}), frozenset({lit}))
+    seen = _SeenStates([view])
+    assert frozenset({c1, lit}) in seen and frozenset({c1}) in seen
+    assert frozenset({c2, lit}) not in seen and frozenset({c1, c2}) not in seen
+    seen.add(frozenset({c2}))
+    assert frozenset({c2}) in seen
+
+
 CARGO = parse_domain(
     """
     (define (domain cargo)
@@ -130,12 +142,13 @@ CARGO = parse_domain(
       (:predicates (at ?x ?y) (in ?x ?y) (truck ?x) (empty ?x))
       (:action load :parameters (?obj ?truck ?loc))
       (:action unload :parameters (?obj ?truck ?loc))
+      (:action load-van :parameters (?obj ?truck ?loc))
       (:action board :parameters (?driver ?truck ?loc)))
     """
 )
 
 
-def test_an_inverse_is_not_lent_what_its_sibling_consumes_nor_a_parameter_named_otherwise() -> None:
+def test_what_a_sibling_consumes_is_lent_to_a_kind_of_it_not_to_an_inverse() -> None:
     before = frozenset(
         {
             Atom("at", ("o", "l")),
@@ -154,6 +167,11 @@ def test_an_inverse_is_not_lent_what_its_sibling_consumes_nor_a_parameter_named_
     }
     assert "(at ?obj ?loc)" not in lent
     assert {"(at ?truck ?loc)", "(truck ?truck)", "(empty ?truck)"} <= lent
+    # load-van, named by the same verb, is another kind of load, no inverse: it is lent.
+    lent = {
+        str(lit) for lit in _sibling_literals(CARGO, CARGO.action("load-van"), proposal.hypotheses)
+    }
+    assert "(at ?obj ?loc)" in lent
     # board's ?driver is not load's ?obj: nothing about it is lent (untyped: names are types).
     lent = {
         str(lit) for lit in _sibling_literals(CARGO, CARGO.action("board"), proposal.hypotheses)

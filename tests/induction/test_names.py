@@ -5,7 +5,7 @@ try that action first."""
 from __future__ import annotations
 
 from app.induction.lifting import Literal
-from app.induction.symbolic.names import named_capabilities, result_slots
+from app.induction.symbolic.names import named_capabilities, result_slots, same_verb, undoes
 from app.pddl.model import Atom
 from app.pddl.parser import parse_domain
 
@@ -117,3 +117,11 @@ def test_the_explorer_first_tries_the_untried_action_named_as_making_the_goal() 
         )
         firsts.add(explore(context, random.Random(seed)).actions[0].name)
     assert firsts == {"cleanobject"}
+
+
+def test_names_of_one_verb_are_kinds_of_one_action_and_opposite_verbs_undo() -> None:
+    assert same_verb("serve_sandwich", "serve_sandwich_no_gluten")
+    assert same_verb("load-truck", "load-airplane")
+    assert not same_verb("fill-shot", "refill-shot")
+    assert not same_verb("stack", "unstack") and undoes("stack", "unstack")
+    assert undoes("pickup", "putdown") and not undoes("pick-up", "put-down")

@@ -71,6 +71,14 @@ def direction(name: str) -> tuple[str, int] | None:
     return said.pop() if len(said) == 1 else None
 
 
+def same_verb(name: str, other: str) -> bool:
+    """Whether two action names begin with the same word: kinds of one action
+    (``serve_sandwich`` and ``serve_sandwich_no_gluten``, ``load-truck`` and
+    ``load-airplane``), not one the other's undoing."""
+    words, others = name_words(name), name_words(other)
+    return bool(words) and bool(others) and words[0] == others[0]
+
+
 def undoes(name: str, other: str) -> bool:
     """Whether the names say the two actions undo each other: one verb is the other's with
     an undoing prefix (``unstack``, ``unload-truck``), or the verbs are opposites

@@ -18,13 +18,13 @@ import math
 import random
 import re
 from collections import Counter
-from collections.abc import Callable, Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import replace
 from operator import itemgetter
 from typing import Generic, TypeVar
 
 from app.belief import to_domain
-from app.induction.evidence import Transition, may_be_silent_success
+from app.induction.evidence import Snapshot, Transition, may_be_silent_success
 from app.induction.lifting import Literal, binding, candidate_literals, false_before, literal_value
 from app.induction.modules import PlannerTally, SamplingContext, Trajectory
 from app.induction.symbolic.approach import (
@@ -47,7 +47,7 @@ from app.induction.symbolic.classes import (
     object_classes,
 )
 from app.induction.symbolic.kin import kin_of
-from app.induction.symbolic.names import named_capabilities, result_slots
+from app.induction.symbolic.names import named_capabilities, result_slots, same_verb
 from app.induction.symbolic.optimism import (
     Gates,
     fluent_predicates,
@@ -196,7 +196,7 @@ def _explore(
     simulator = Simulator(likely, context.problem)
     # States already seen: an action believed to lead somewhere new is worth more (a walk
     # that covers ground meets the situations an effect depends on sooner than a random one).
-    seen = {s.true_atoms for t in context.transitions for s in (t.before, t.after)}
+    seen = _SeenStates(s for t in context.transitions for s in (t.before, t.after))
 
     # Compiled once per call: the evidence they read does not change while the walk is built.
     schemas = _schemas(context, hypotheses, trust_confirmed)
@@ -471,7 +471,33 @@ def _seen_situations(
 NewStep = Callable[[frozenset[Atom], GroundAction, frozenset[Atom]], bool]
 
 
-def _unseen_state(seen: set[frozenset[Atom]], start: frozenset[Atom]) -> NewStep:
+class _SeenStates:
+    """The states seen, to tell a new one. Under a partial view an observation shows part
+    of a state: a state counts as seen where an observation agrees with it wherever it saw.
+    (Compared whole, every believed state differs from every view by its hidden true atoms:
+    each looked new, and masked childsnack's walks moved trays 329 times in 500 steps.)"""
+
+    def __init__(self, views: Iterable[Snapshot]) -> None:
+        self.whole: set[frozenset[Atom]] = set()
+        partial: set[Snapshot] = set()
+        for view in views:
+            if view.hidden:
+                partial.add(view)
+            else:
+                self.whole.add(view.true_atoms)
+        self.partial = sorted(partial, key=lambda v: len(v.hidden))
+
+    def __contains__(self, state: frozenset[Atom]) -> bool:
+        return state in self.whole or any(
+            view.true_atoms <= state and state - view.true_atoms <= view.hidden
+            for view in self.partial
+        )
+
+    def add(self, state: frozenset[Atom]) -> None:
+        self.whole.add(state)
+
+
+def _unseen_state(seen: _SeenStates, start: frozenset[Atom]) -> NewStep:
     """A step to a state never seen (a way back to where the walk starts is none)."""
     return lambda _, __, after: after not in seen and after != start
 
@@ -1312,10 +1338,11 @@ def _sibling_literals(
         own = {p.name for p in other.parameters}
         chosen = {str(f) for f in h.precondition}
         deleted, moved = _consumed(h.effect)
+        kind = same_verb(other.name, action.name)  # another kind of it, not its inverse
         for lit in h.kept:
             if str(lit.formula()) not in chosen or not lit.positive or _action_named(lit, other):
                 continue
-            if lit.atom in deleted and lit.atom.predicate not in moved:
+            if lit.atom in deleted and lit.atom.predicate not in moved and not kind:
                 continue
             if any(a in own and a not in rename for a in lit.atom.args):
                 continue  # about a parameter the other action names otherwise: not alike
