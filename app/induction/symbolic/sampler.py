@@ -474,8 +474,8 @@ NewStep = Callable[[frozenset[Atom], GroundAction, frozenset[Atom]], bool]
 class _SeenStates:
     """The states seen, to tell a new one. Under a partial view an observation shows part
     of a state: a state counts as seen where an observation agrees with it wherever it saw.
-    (Compared whole, every believed state differs from every view by its hidden true atoms:
-    each looked new, and masked childsnack's walks moved trays 329 times in 500 steps.)"""
+    (Compared whole, every believed state differs from every view by its hidden true atoms,
+    and every step looked new.)"""
 
     def __init__(self, views: Iterable[Snapshot]) -> None:
         self.whole: set[frozenset[Atom]] = set()
@@ -485,7 +485,7 @@ class _SeenStates:
                 partial.add(view)
             else:
                 self.whole.add(view.true_atoms)
-        self.partial = sorted(partial, key=lambda v: len(v.hidden))
+        self.partial = list(partial)
 
     def __contains__(self, state: frozenset[Atom]) -> bool:
         return state in self.whole or any(
