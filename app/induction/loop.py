@@ -209,13 +209,13 @@ class Reported:
     learned: Domain  # the believed domain, as learned
     domain: Domain  # the reported one: ``learned`` when nothing was read from names
     guessed: tuple[str, ...] = ()  # actions never seen to work, guessed whole (guess.py)
-    dropped: dict[str, tuple[str, ...]] = field(default_factory=dict)  # coincidences out
+    dropped: dict[str, tuple[str, ...]] = field(default_factory=dict)  # literals read as needless
 
 
 def reported_domain(state: LoopState, world: World) -> Reported:
     """The believed domain, and where the config asks for it and the semantics are the
     symbolic backend's, read with the skeleton's names where the data leaves a choice
-    (guess.py): coincidental capabilities and literals an undoing needs not dropped, a
+    (guess.py): coincidental capabilities dropped, and literals an undoing does not need, a
     guess for each action it learned nothing of. The loop plans only with the believed domain."""
     believed = believed_domain(state, world)
     if not state.config.guess_from_names or not getattr(world.semantics, "reads_names", False):

@@ -42,7 +42,7 @@ class InductionResult:
     llm: dict[str, Any] = field(default_factory=lambda: totals(()))  # calls, tokens, latency
     measures: dict[str, float] = field(default_factory=dict)  # the environment's own (GC ...)
     guessed: tuple[str, ...] = ()  # actions never seen to work, reported as guessed (guess.py)
-    dropped: dict[str, tuple[str, ...]] = field(default_factory=dict)  # coincidences left out
+    dropped: dict[str, tuple[str, ...]] = field(default_factory=dict)  # literals read as needless
     learned_f1: F1Report | None = None  # the believed domain's, as learned (no name reading)
 
     @property

@@ -21,7 +21,7 @@ from app.induction.symbolic.guess import (
     without,
 )
 from app.metrics import action_paths
-from app.pddl.model import Add, And, AndEffect, Atom, Delete, Domain, GroundAction
+from app.pddl.model import Add, And, AndEffect, Atom, Delete, Domain, GroundAction, When
 from app.pddl.parser import parse_domain
 from app.pddl.writer import write_action
 from tests.conftest import BENCHMARKS
@@ -324,6 +324,14 @@ def test_a_literal_seen_false_just_after_the_twin_it_undoes_worked_is_not_needed
     assert not_needed_to_undo(domain, [_unstack_a_from_b(hidden)], {}) == {}
     # The true domain keeps all it needs: nothing of it is false after an unstack.
     assert not_needed_to_undo(truth, [_unstack_a_from_b(as_learned)], {}) == {}
+    # A twin with a conditional effect says nothing: which changes were its own is unclear.
+    unstack = domain.action("unstack")
+    assert isinstance(unstack.effect, AndEffect)
+    when = When(Atom("on", ("?y", "?x")), Add(Atom("clear", ("?y",))))
+    conditional = replace(unstack, effect=AndEffect((*unstack.effect.parts, when)))
+    actions = tuple(conditional if a.name == "unstack" else a for a in domain.actions)
+    unsure = replace(domain, actions=actions)
+    assert not_needed_to_undo(unsure, [_unstack_a_from_b(as_learned)], {}) == {}
 
 
 def test_a_robot_run_with_slips_reports_stack_without_the_table_its_successes_had() -> None:

@@ -119,9 +119,12 @@ def test_the_explorer_first_tries_the_untried_action_named_as_making_the_goal() 
     assert firsts == {"cleanobject"}
 
 
-def test_names_of_one_verb_are_kinds_of_one_action_and_opposite_verbs_undo() -> None:
+def test_names_of_one_verb_are_kinds_of_one_action_unless_later_words_turn_it() -> None:
     assert same_verb("serve_sandwich", "serve_sandwich_no_gluten")
     assert same_verb("load-truck", "load-airplane")
     assert not same_verb("fill-shot", "refill-shot")
+    assert not same_verb("switch_on", "switch_off") and not same_verb("jack-up", "jack-down")
     assert not same_verb("stack", "unstack") and undoes("stack", "unstack")
+    # The other words must agree for opposite verbs: pick-up and put-down (up, down) are not
+    # read as undoing each other (a limit of the reading, not a wish).
     assert undoes("pickup", "putdown") and not undoes("pick-up", "put-down")

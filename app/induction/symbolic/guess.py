@@ -38,14 +38,16 @@ coincidence, and an action's capability is read from its own name; so the report
 unless a failure confirmed it (it alone was false there) or the action undoes what the
 naming action makes (close undoes open's ``opened``, so may need ``openable``).
 
-**Not needed to undo.** What an action does, the action its name says undoes it can undo
-right after (``names.undoes``): so a state just after a learned twin worked is one where
-its undoing applies. A literal of the undoing action seen false there is no precondition
-of it, unless a failure confirmed it: stack, seen to work only onto blocks on the table,
-keeps ``(ontable ?y)``, but every unstack from a block that stood on another left ``?y``
-off the table. Only the twin's successes that went as learned count (every change one of
-its learned unconditional effects, none missing): a block that slipped off the robot's
-gripper is no undoable outcome.
+**Not needed to undo.** What an action does, the action its name says undoes it is read
+as able to undo right after (``names.undoes``): so a state just after a learned twin
+worked is read as one where its undoing applies, and a literal of the undoing action seen
+false there as no precondition of it, unless a failure confirmed it. A reading, not
+evidence: an undoing that needs what its twin neither needed and kept nor made (a put-down
+onto tables only, after a pick-up from anywhere) would lose that literal in the report.
+Stack, seen to work only onto blocks on the table, keeps ``(ontable ?y)``; every unstack
+from a block that stood on another left ``?y`` off the table. Only the twin's successes
+that went as learned count (every change one of its learned unconditional effects, none
+missing): a block that slipped off the robot's gripper is no undoable outcome.
 
 The loop plans with what it learned (see ``reported_domain``).
 """

@@ -59,6 +59,9 @@ COMPASS = {
 # load and unload are read from the prefix).
 OPPOSITE_VERBS = (("pick", "put"), ("open", "close"), ("lift", "drop"), ("attach", "detach"))
 UNDOING_PREFIXES = ("un", "dis")
+# Words after a verb that turn it the other way (switch_on and switch_off), as compass words
+# of two directions do (jack-up and jack-down).
+OPPOSITE_PARTICLES = (("on", "off"), ("in", "out"))
 
 
 def name_words(name: str) -> list[str]:
@@ -72,11 +75,17 @@ def direction(name: str) -> tuple[str, int] | None:
 
 
 def same_verb(name: str, other: str) -> bool:
-    """Whether two action names begin with the same word: kinds of one action
-    (``serve_sandwich`` and ``serve_sandwich_no_gluten``, ``load-truck`` and
-    ``load-airplane``), not one the other's undoing."""
+    """Whether two action names begin with the same word and no later words turn one the
+    other way: kinds of one action (``serve_sandwich`` and ``serve_sandwich_no_gluten``,
+    ``load-truck`` and ``load-airplane``), not one the other's undoing (``switch_on`` and
+    ``switch_off``, ``jack-up`` and ``jack-down``)."""
     words, others = name_words(name), name_words(other)
-    return bool(words) and bool(others) and words[0] == others[0]
+    if not words or not others or words[0] != others[0]:
+        return False
+    if any({x, y} <= set(words) ^ set(others) for x, y in OPPOSITE_PARTICLES):
+        return False
+    ways = direction(name), direction(other)
+    return None in ways or ways[0] == ways[1]
 
 
 def undoes(name: str, other: str) -> bool:

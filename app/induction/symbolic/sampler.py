@@ -486,15 +486,28 @@ class _SeenStates:
             else:
                 self.whole.add(view.true_atoms)
         self.partial = list(partial)
+        # Answers from the views, kept: a walk's search asks of the same states many times.
+        self.unseen: set[frozenset[Atom]] = set()
 
     def __contains__(self, state: frozenset[Atom]) -> bool:
-        return state in self.whole or any(
-            view.true_atoms <= state and state - view.true_atoms <= view.hidden
+        if state in self.whole:
+            return True
+        if state in self.unseen:
+            return False
+        size = len(state)
+        if any(
+            len(view.true_atoms) <= size <= len(view.true_atoms) + len(view.hidden)
+            and view.looks_like(state)
             for view in self.partial
-        )
+        ):
+            self.whole.add(state)
+            return True
+        self.unseen.add(state)
+        return False
 
     def add(self, state: frozenset[Atom]) -> None:
         self.whole.add(state)
+        self.unseen.discard(state)
 
 
 def _unseen_state(seen: _SeenStates, start: frozenset[Atom]) -> NewStep:
@@ -1322,7 +1335,9 @@ def _sibling_literals(
     A relation named like the known action itself is left out: it is that action's own, as
     (up ?from ?to) is up's. So is a fact the known action deletes for good: the action alike
     may well be its inverse, which needs what the first one makes (unload needs the load in
-    the truck, not the load at the place); a fact that moves between parameters, as
+    the truck, not the load at the place), unless the names say another kind of the same
+    action (``names.same_verb``: serve_sandwich_no_gluten needs the sandwich on the tray, as
+    serve_sandwich does, which takes it off); a fact that moves between parameters, as
     (agent-at ?from) to (agent-at ?to), is lent. Only literals over parameters named alike
     in both are lent: in an untyped skeleton the names are the types (board-truck's
     ?driver is not load-truck's ?obj). The same parameters in another order are alike too,
