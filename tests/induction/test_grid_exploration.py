@@ -16,7 +16,6 @@ from app.induction.symbolic.sampler import (
     NAMED_PRIOR,
     _path_to_novelty,
     _prior,
-    _SeenStates,
     _sibling_literals,
     explore,
 )
@@ -122,17 +121,6 @@ def test_the_walk_to_the_nearest_state_never_seen() -> None:
         frozenset({"east"}),
     )  # fmt: skip
     assert nowhere_new == ()
-
-
-def test_under_a_partial_view_a_state_is_seen_where_a_view_agrees_with_it_wherever_it_saw() -> None:
-    c1, c2, lit = Atom("at", ("c1",)), Atom("at", ("c2",)), Atom("lit", ("c2",))
-    # The view saw the agent at c1, not at c2, and nothing of the lamp at c2.
-    view = Snapshot(frozenset({c1}), frozenset({lit}))
-    seen = _SeenStates([view])
-    assert frozenset({c1, lit}) in seen and frozenset({c1}) in seen
-    assert frozenset({c2, lit}) not in seen and frozenset({c1, c2}) not in seen
-    seen.add(frozenset({c2}))
-    assert frozenset({c2}) in seen
 
 
 CARGO = parse_domain(

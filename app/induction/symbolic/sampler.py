@@ -18,13 +18,13 @@ import math
 import random
 import re
 from collections import Counter
-from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import replace
 from operator import itemgetter
 from typing import Generic, TypeVar
 
 from app.belief import to_domain
-from app.induction.evidence import Snapshot, Transition, may_be_silent_success
+from app.induction.evidence import Transition, may_be_silent_success
 from app.induction.lifting import Literal, binding, candidate_literals, false_before, literal_value
 from app.induction.modules import PlannerTally, SamplingContext, Trajectory
 from app.induction.symbolic.approach import (
@@ -196,7 +196,7 @@ def _explore(
     simulator = Simulator(likely, context.problem)
     # States already seen: an action believed to lead somewhere new is worth more (a walk
     # that covers ground meets the situations an effect depends on sooner than a random one).
-    seen = _SeenStates(s for t in context.transitions for s in (t.before, t.after))
+    seen = {s.true_atoms for t in context.transitions for s in (t.before, t.after)}
 
     # Compiled once per call: the evidence they read does not change while the walk is built.
     schemas = _schemas(context, hypotheses, trust_confirmed)
@@ -471,46 +471,7 @@ def _seen_situations(
 NewStep = Callable[[frozenset[Atom], GroundAction, frozenset[Atom]], bool]
 
 
-class _SeenStates:
-    """The states seen, to tell a new one. Under a partial view an observation shows part
-    of a state: a state counts as seen where an observation agrees with it wherever it saw.
-    (Compared whole, every believed state differs from every view by its hidden true atoms,
-    and every step looked new.)"""
-
-    def __init__(self, views: Iterable[Snapshot]) -> None:
-        self.whole: set[frozenset[Atom]] = set()
-        partial: set[Snapshot] = set()
-        for view in views:
-            if view.hidden:
-                partial.add(view)
-            else:
-                self.whole.add(view.true_atoms)
-        self.partial = list(partial)
-        # Answers from the views, kept: a walk's search asks of the same states many times.
-        self.unseen: set[frozenset[Atom]] = set()
-
-    def __contains__(self, state: frozenset[Atom]) -> bool:
-        if state in self.whole:
-            return True
-        if state in self.unseen:
-            return False
-        size = len(state)
-        if any(
-            len(view.true_atoms) <= size <= len(view.true_atoms) + len(view.hidden)
-            and view.looks_like(state)
-            for view in self.partial
-        ):
-            self.whole.add(state)
-            return True
-        self.unseen.add(state)
-        return False
-
-    def add(self, state: frozenset[Atom]) -> None:
-        self.whole.add(state)
-        self.unseen.discard(state)
-
-
-def _unseen_state(seen: _SeenStates, start: frozenset[Atom]) -> NewStep:
+def _unseen_state(seen: set[frozenset[Atom]], start: frozenset[Atom]) -> NewStep:
     """A step to a state never seen (a way back to where the walk starts is none)."""
     return lambda _, __, after: after not in seen and after != start
 
