@@ -70,7 +70,7 @@ from app.induction.symbolic.names import (
     undoes,
     unique_slots,
 )
-from app.induction.symbolic.semantics import Capabilities
+from app.induction.symbolic.semantics import Capabilities, grounded_effects
 from app.pddl.model import (
     Action,
     Add,
@@ -217,11 +217,11 @@ def not_needed_to_undo(
         open_ = [lit for lit in _preconditions(action) if lit not in kept and not lit.equality]
         dropped = set()
         for inverse in inverses:
-            made = effect_leaves(inverse.effect, conditional=False)
-            if len(made) != len(effect_leaves(inverse.effect)):
+            unconditional = effect_leaves(inverse.effect, conditional=False)
+            if len(unconditional) != len(effect_leaves(inverse.effect)):
                 continue  # a conditional outcome: which changes were the twin's is unclear
             for t in done:
-                if t.action.name == inverse.name and _went_as_learned(inverse, made, t):
+                if t.action.name == inverse.name and _went_as_learned(inverse, t):
                     # The twin's arguments, in this action's parameters (twins: by position).
                     names = binding(action, t.action)
                     dropped |= {lit for lit in open_ if _seen_false(lit, names, t.after)}
@@ -230,13 +230,13 @@ def not_needed_to_undo(
     return out
 
 
-def _went_as_learned(action: Action, made: list[Add | Delete], t: Transition) -> bool:
-    """Whether every change seen was one of the action's learned effects and no learned
-    effect was seen not to happen."""
-    names = binding(action, t.action)
-    leaves = {(ground_atom(leaf.atom, names), isinstance(leaf, Add)) for leaf in made}
+def _went_as_learned(action: Action, t: Transition) -> bool:
+    """Whether every change seen was one of the action's learned (unconditional) effects
+    and no learned effect was seen not to happen."""
+    adds, deletes = grounded_effects(action.effect, action, t.action)
+    leaves = {(atom, True) for atom in adds} | {(atom, False) for atom in deletes}
     changed = {(atom, atom in t.after.true_atoms) for atom in t.shown_changes}
-    missed = any(t.after.value(atom) == (not adds) for atom, adds in leaves)
+    missed = any(t.after.value(atom) == (not made) for atom, made in leaves)
     return changed <= leaves and not missed
 
 

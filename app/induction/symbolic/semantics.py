@@ -104,11 +104,19 @@ class ActionHypothesis:
         """What a success of ``ground`` would surely leave: the learned unconditional
         effects, grounded, each with its value after (an add wins over a delete of the same
         atom, as in PDDL). Empty for an action never seen to succeed."""
-        b = binding(action, ground)
-        leaves = effect_leaves(AndEffect(self.effect), conditional=False)
-        adds = {ground_atom(e.atom, b) for e in leaves if isinstance(e, Add)}
-        deletes = {ground_atom(e.atom, b) for e in leaves if isinstance(e, Delete)}
+        adds, deletes = grounded_effects(AndEffect(self.effect), action, ground)
         return frozenset({(a, True) for a in adds} | {(d, False) for d in deletes - adds})
+
+
+def grounded_effects(
+    effect: Effect, action: Action, ground: GroundAction
+) -> tuple[frozenset[Atom], frozenset[Atom]]:
+    """The unconditional adds and deletes of ``effect`` (``action``'s), grounded."""
+    b = binding(action, ground)
+    leaves = effect_leaves(effect, conditional=False)
+    adds = frozenset(ground_atom(e.atom, b) for e in leaves if isinstance(e, Add))
+    deletes = frozenset(ground_atom(e.atom, b) for e in leaves if isinstance(e, Delete))
+    return adds, deletes
 
 
 def in_doubt(failure: Transition, action: Action, hypothesis: ActionHypothesis | None) -> bool:
