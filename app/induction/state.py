@@ -21,6 +21,18 @@ from app.pddl.writer import formula, write_problem
 MIN_PLANNER_LIMIT_S = 2.0  # Fast Downward's own floor (its translator needs that much)
 
 
+def luby(i: int) -> int:
+    """The i-th term (from 1) of Luby, Sinclair and Zuckerman's restart sequence
+    1, 1, 2, 1, 1, 2, 4, 1, 1, 2, 1, 1, 2, 4, 8, ...: the universal strategy for repeating
+    a run of unknown length (1993)."""
+    if i < 1:
+        raise ValueError(f"Luby's sequence starts at 1, not {i}")
+    k = i.bit_length()  # 2**(k-1) <= i < 2**k
+    if i == (1 << k) - 1:
+        return 1 << (k - 1)
+    return luby(i - (1 << (k - 1)) + 1)
+
+
 class Phase(StrEnum):
     INIT = "init"
     SAMPLE = "sample"
@@ -128,9 +140,22 @@ class LoopState:
         down to MIN_PLANNER_LIMIT_S. While the model is still wrong, a sampled domain is
         often unsolvable without the planner being able to prove it (parking spent its
         whole wall budget in six 30 s calls); once such a plan is found the full W is given
-        again."""
-        halved = self.config.planner_timeout_s * 0.5**self.planner_timeouts
-        return min(self.config.planner_timeout_s, max(MIN_PLANNER_LIMIT_S, halved))
+        again.
+
+        At the floor the limits follow Luby's sequence (1, 1, 2, 1, 1, 2, 4, ... times the
+        floor, at most W): a right model whose plan takes a little longer than the floor
+        is found within a small factor of the time the floor alone would spend on calls
+        that could never succeed (parking's learned domain needs 2.7 s; at 2 s it ran to
+        the wall)."""
+        limit = self.config.planner_timeout_s
+        halvings = 0
+        while halvings < self.planner_timeouts and limit * 0.5 > MIN_PLANNER_LIMIT_S:
+            limit *= 0.5
+            halvings += 1
+        if halvings == self.planner_timeouts:
+            return limit
+        at_floor = self.planner_timeouts - halvings  # 1 for the first call at the floor
+        return min(self.config.planner_timeout_s, MIN_PLANNER_LIMIT_S * luby(at_floor))
 
     @property
     def transitions_since_reset(self) -> tuple[Transition, ...]:

@@ -15,7 +15,7 @@ from app.induction.backends import build_world
 from app.induction.evidence import Snapshot, Transition
 from app.induction.loop import advance, replay_environment, run, start
 from app.induction.runner import induce, summarise
-from app.induction.state import LoopConfig, LoopState, Phase, Status
+from app.induction.state import LoopConfig, LoopState, Phase, Status, luby
 from app.pddl.model import Domain, GroundAction
 from app.pddl.parser import parse_domain, parse_problem
 from tests.conftest import BENCHMARKS
@@ -301,6 +301,21 @@ def test_a_validation_that_timed_out_halves_the_next_planner_limit() -> None:
     # A record from before the counter existed restores with none counted.
     older = {k: v for k, v in floor.to_json().items() if k != "planner_timeouts"}
     assert LoopState.from_json(older, env.skeleton()).planner_limit_s == 4.0
+
+
+def test_at_the_floor_planner_limits_follow_lubys_sequence_up_to_w() -> None:
+    # W = 30 s halves to 15, 7.5 and 3.75; then 2 s times Luby's 1, 1, 2, 1, 1, 2, 4, ...,
+    # so a right model whose plan needs 2.7 s (parking's) gets a 4 s call after two more
+    # timeouts, and never more than W.
+    assert [luby(i) for i in range(1, 16)] == [1, 1, 2, 1, 1, 2, 4, 1, 1, 2, 1, 1, 2, 4, 8]
+    with pytest.raises(ValueError, match="starts at 1"):
+        luby(0)
+    config = LoopConfig(planner_timeout_s=30.0)
+    limits = [LoopState(config, planner_timeouts=n).planner_limit_s for n in range(12)]
+    assert limits == [30.0, 15.0, 7.5, 3.75, 2.0, 2.0, 4.0, 2.0, 2.0, 4.0, 8.0, 2.0]
+    assert LoopState(config, planner_timeouts=3 + 63).planner_limit_s == 30.0  # 2 * 32 > W
+    small = LoopConfig(planner_timeout_s=1.0)  # below the floor: W, always
+    assert {LoopState(small, planner_timeouts=n).planner_limit_s for n in range(9)} == {1.0}
 
 
 _COOKIE_DOMAIN = """(define (domain cookie) (:requirements :strips)

@@ -229,6 +229,37 @@ def test_an_effect_that_fails_often_is_not_kept() -> None:
     assert any("only sometimes" in note for note in hypothesis.notes)
 
 
+_PARKING = parse_domain(
+    """
+    (define (domain park) (:requirements :typing) (:types car)
+      (:predicates (behind ?c ?d - car) (clear ?c - car))
+      (:action park :parameters (?car ?dest - car)))
+    """
+)
+
+
+def test_calls_that_bind_two_parameters_to_one_object_are_no_noise_tolerance_for_an_effect() -> (
+    None
+):
+    # (park c c) adds (behind c c): as much (behind ?dest ?car) as (behind ?car ?dest). Four
+    # such calls and one (park c1 c2), which added only (behind c1 c2), leave one reading:
+    # the exception is not a slip to tolerate, since no call unlike it ever showed it.
+    def park(car: str, dest: str) -> Transition:
+        before = frozenset({Atom("clear", (car,)), Atom("clear", (dest,))})
+        after = frozenset({Atom("behind", (car, dest))})
+        return Transition(GroundAction("park", (car, dest)), Snapshot(before), Snapshot(after))
+
+    transitions = [park(c, c) for c in ("c3", "c4", "c5", "c6")] + [park("c1", "c2")]
+    objects = {"car": ("c1", "c2", "c3", "c4", "c5", "c6")}
+    objects["object"] = objects["car"]
+    proposal = propose_semantics(_PARKING, transitions, objects, capabilities=Capabilities())
+    effects = proposal.actions["park"].effect.parts  # type: ignore[union-attr]
+    assert Add(Atom("behind", ("?car", "?dest"))) in effects
+    assert Add(Atom("behind", ("?dest", "?car"))) not in effects
+    assert Delete(Atom("clear", ("?car",))) in effects
+    assert Delete(Atom("clear", ("?dest",))) in effects
+
+
 def test_a_literal_hidden_before_every_success_is_not_proposed() -> None:
     # Under a partial view (r ?x) was never seen at a success: nothing says it held.
     hidden = atoms("r t1")

@@ -698,9 +698,12 @@ def _effects_for(
                 # Nothing seen the effect spare any object: "every object" would claim more
                 # than was seen, so condition it on what held for each object it reached.
                 condition = _shared_facts(domain, terms, positive, qvars[0].name)
-            if condition is None and not qvars and _mostly(positive, negative):
+            if condition is None and not qvars and _mostly(_unaliased(atom, positive), negative):
                 # No condition explains the few exceptions: an outcome gone wrong (a robot's
-                # slip) in a noisy world, not the action's doing. Kept, and said.
+                # slip) in a noisy world, not the action's doing. Kept, and said. Calls that
+                # bound two of the atom's parameters to one object do not count for it: the
+                # change was as much another atom's (parking's move-curb-to-car c1 s c1
+                # adds (behind-car c1 c1), which is (behind-car ?car ?cardest) too).
                 notes.append(
                     f"{kind} {atom}: kept though {len(negative)} of "
                     f"{len(positive) + len(negative)} successes went otherwise"
@@ -736,6 +739,18 @@ def _effects_for(
 
 NOISE_SHARE = 0.25  # at most this share of an effect's cases may go the other way
 NOISE_MIN_CASES = 3  # and only once it was seen this often
+
+
+def _unaliased(
+    atom: Atom, cases: list[tuple[Transition, dict[str, str]]]
+) -> list[tuple[Transition, dict[str, str]]]:
+    """The cases where no parameter of ``atom`` is bound to the object of another
+    parameter: where the ground change is this lifted atom's alone."""
+
+    def aliased(b: dict[str, str]) -> bool:
+        return any(b[p] == b[q] for p in atom.args if p in b for q in b if q != p)
+
+    return [case for case in cases if not aliased(case[1])]
 
 
 def _mostly(positive: Sequence[object], negative: Sequence[object]) -> bool:
