@@ -19,6 +19,7 @@ from app.induction.symbolic.sampler import (
     _Failures,
     _initial_named,
     _local_to,
+    _name_prior,
     _path_to_novelty,
     _Schema,
     _schemas,
@@ -341,6 +342,20 @@ def test_the_walk_to_a_new_state_takes_no_step_that_failed_in_a_state_like_this(
     assert _path_to_novelty(simulator, start, new, frozenset({"go"})) == (to_c,)
     failed_here = _Failures([Transition(to_c, Snapshot(start), Snapshot(start))])
     assert _path_to_novelty(simulator, start, new, frozenset({"go"}), failed_here) == ()
+
+
+def test_a_parameter_of_several_words_is_named_by_its_first_as_well() -> None:
+    # logistics' drive-truck (?truck ?loc-from ?loc-to ?city): ?loc-from is a location
+    # that the truck leaves; as a whole, "locfrom", it names nothing.
+    def named(predicate: str, parameter: str) -> bool:
+        return _name_prior(Literal(Atom(predicate, (parameter,)))) > 0
+
+    assert named("location", "?loc-from") and named("location", "?loc_to")
+    assert named("truck", "?truck") and named("location", "?loc")
+    assert not named("location", "?from")  # no word of it names a location
+    assert not named("car", "?front-car")  # only the first word says what it is
+    assert not named("location", "?x-loc")
+    assert not _name_prior(Literal(Atom("location", ("?loc-from",)), positive=False))
 
 
 def test_a_one_letter_parameter_is_likely_of_the_class_named_from_its_letter() -> None:

@@ -1250,10 +1250,21 @@ def _name_prior(literal: Literal) -> float:
     ``(location ?loc)``) is likely the parameter's type test, so likely a precondition."""
     if not literal.positive or len(literal.atom.args) != 1:
         return 0.0
-    param, predicate = stem(literal.atom.args[0]), stem(literal.atom.predicate)
-    if len(param) < 3 or len(predicate) < 3:
+    predicate = stem(literal.atom.predicate)
+    if len(predicate) < 3:
         return 0.0
-    return NAME_BONUS if predicate.startswith(param) or param.startswith(predicate) else 0.0
+    for param in _parameter_stems(literal.atom.args[0]):
+        if len(param) >= 3 and (predicate.startswith(param) or param.startswith(predicate)):
+            return NAME_BONUS
+    return 0.0
+
+
+def _parameter_stems(name: str) -> tuple[str, ...]:
+    """A parameter's name as a whole and, when it has several words, its first
+    (``?loc-from``: the location it leaves from, as in logistics' and driverlog's
+    drive-truck)."""
+    words = [w for w in re.split(r"[-_]", name.lstrip("?")) if stem(w)]
+    return (stem(name), stem(words[0])) if len(words) > 1 else (stem(name),)
 
 
 INITIAL_PRIOR = 0.5  # a one-letter parameter and the one class named from that letter
