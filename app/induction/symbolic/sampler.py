@@ -47,7 +47,12 @@ from app.induction.symbolic.classes import (
     object_classes,
 )
 from app.induction.symbolic.kin import kin_of
-from app.induction.symbolic.names import named_capabilities, result_slots, same_verb
+from app.induction.symbolic.names import (
+    name_words,
+    named_capabilities,
+    result_slots,
+    same_verb,
+)
 from app.induction.symbolic.optimism import (
     Gates,
     fluent_predicates,
@@ -1263,7 +1268,7 @@ def _parameter_stems(name: str) -> tuple[str, ...]:
     """A parameter's name as a whole and, when it has several words, its first
     (``?loc-from``: the location it leaves from, as in logistics' and driverlog's
     drive-truck)."""
-    words = [w for w in re.split(r"[-_]", name.lstrip("?")) if stem(w)]
+    words = [w for w in name_words(name) if stem(w)]
     return (stem(name), stem(words[0])) if len(words) > 1 else (stem(name),)
 
 
