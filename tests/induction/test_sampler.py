@@ -525,6 +525,45 @@ def test_while_nothing_learned_makes_the_goal_a_way_leads_to_a_test_of_a_doubtfu
     assert _approach_test(after, hypotheses, s6, likely, walker, _Failures(history)) == ()
 
 
+# A yard whose every walk so far was onto paved ground; d is not paved.
+YARD = parse_domain(
+    """
+    (define (domain yard)
+      (:requirements :strips)
+      (:predicates (at ?p) (next ?p ?q) (paved ?p) (done))
+      (:action walk :parameters (?p ?q))
+      (:action finish :parameters (?p)))
+    """
+)
+
+
+def test_a_kept_literal_no_action_changes_is_tested_where_the_objects_make_it_false() -> None:
+    pairs = (("a", "b"), ("b", "c"), ("c", "d"))
+    ground = frozenset(Atom("next", pair) for p in pairs for pair in (p, p[::-1])) | {
+        Atom("paved", (c,)) for c in "abc"
+    }
+    at = {c: ground | {Atom("at", (c,))} for c in "abcd"}
+    steps = [
+        (("a", "b"), at["a"], at["b"]),
+        (("b", "c"), at["b"], at["c"]),
+        (("c", "b"), at["c"], at["b"]),
+        (("b", "a"), at["b"], at["a"]),
+        (("b", "c"), at["a"], at["a"]),  # not there: (at ?p) is needed
+        (("a", "c"), at["a"], at["a"]),  # not next door: (next ?p ?q) is needed
+    ]
+    history = [Transition(GroundAction("walk", a), Snapshot(b), Snapshot(c)) for a, b, c in steps]
+    context = untyped_context(YARD, tuple("abcd"), at["a"], Atom("done", ()), history)
+    assert context.proposal is not None
+    hypotheses = context.proposal.hypotheses
+    assert Literal(Atom("paved", ("?q",))) in hypotheses["walk"].kept
+    likely = to_domain(YARD, context.belief.most_likely())
+    walker = Simulator(likely, context.problem)
+    # No walk ever changed (paved ?q): only the choice of cell makes it false, and the one
+    # unpaved cell is two walks away.
+    way = _approach_test(context, hypotheses, at["a"], likely, walker, _Failures(history))
+    assert [str(step) for step in way] == ["(walk a b)", "(walk b c)", "(walk c d)"]
+
+
 def test_the_way_to_a_test_ends_with_the_grounding_the_planner_chose() -> None:
     likely = parse_domain(
         """

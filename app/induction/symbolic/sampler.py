@@ -382,15 +382,12 @@ def _approach_test(
     ]
     if not learned or all(part.predicate in adds for part in goal):
         return ()
+    fluents = fluent_predicates(context.transitions)
     tries = 0
     for name in sorted(known):
         hypothesis = hypotheses[name]
         confirmed = tuple(lit for lit in hypothesis.kept if lit in hypothesis.confirmed)
-        for literal in hypothesis.kept:
-            if literal.equality or literal in confirmed:
-                continue
-            if literal.atom.predicate not in (deletes if literal.positive else adds):
-                continue
+        for literal in _testable(hypothesis, confirmed, adds, deletes, fluents):
             tries += 1
             way = way_to_test(likely, context.problem, known, name, confirmed, literal)
             if way:
@@ -400,6 +397,24 @@ def _approach_test(
             if tries >= TEST_TRIES:
                 return ()
     return ()
+
+
+def _testable(
+    hypothesis: ActionHypothesis,
+    confirmed: tuple[Literal, ...],
+    adds: set[str],
+    deletes: set[str],
+    fluents: frozenset[str],
+) -> list[Literal]:
+    """The kept, unconfirmed literals a test can find false: one that a learned effect can
+    falsify, then one over a predicate no action was seen to change, which the choice of
+    objects makes false (sokoban's move kept (is-nongoal ?to), every move so far having
+    been to a cell off the goals; the cells past the goal stayed out of the walks' reach
+    for 260 steps)."""
+    kept = [lit for lit in hypothesis.kept if not lit.equality and lit not in confirmed]
+    falsified = [lit for lit in kept if lit.atom.predicate in (deletes if lit.positive else adds)]
+    chosen = [lit for lit in kept if lit.atom.predicate not in fluents and lit not in falsified]
+    return falsified + chosen
 
 
 def _per_step(found: tuple[float, frozenset[Atom]]) -> float:
