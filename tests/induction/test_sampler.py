@@ -785,6 +785,36 @@ def test_a_relation_over_parameters_named_as_the_predicate_names_its_places_is_l
     assert prior["(at ?v ?n1)"] == SIGNATURE_PRIOR > 4 * prior["(at ?n1 ?v)"]
 
 
+def test_without_types_a_longer_name_and_a_one_place_fact_that_is_no_class_speak() -> None:
+    grid = parse_domain(
+        """
+        (define (domain grid)
+          (:requirements :strips)
+          (:predicates (key ?k) (holding ?k) (key-shape ?k ?s) (lock-shape ?x ?s)
+                       (at-robot ?x) (arm-empty))
+          (:action unlock :parameters (?curpos ?lockpos ?key ?shape)))
+        """
+    )
+    unlock = grid.action("unlock")
+    # ?key extends holding's ?k and ?shape key-shape's ?s; (key ?key) is a class, read by
+    # the class model; lock-shape's ?x and at-robot's ?x name nothing; (arm-empty) has no
+    # place to name.
+    named = {str(lit.formula()) for lit in signature_named(grid, unlock, frozenset({"key"}))}
+    assert named == {"(holding ?key)", "(key-shape ?key ?shape)"}
+    assert "(key ?key)" in {str(lit.formula()) for lit in signature_named(grid, unlock)}
+    # With types, a longer name is another role (parking's ?curbsrc is no ?curb).
+    typed = parse_domain(
+        """
+        (define (domain parking)
+          (:requirements :typing)
+          (:types car curb)
+          (:predicates (curb-clear ?curb - curb) (at-curb-num ?car - car ?curb - curb))
+          (:action move :parameters (?car - car ?curbsrc ?curbdest - curb)))
+        """
+    )
+    assert signature_named(typed, typed.action("move")) == frozenset()
+
+
 def test_with_types_the_place_names_speak_only_where_the_types_leave_a_choice() -> None:
     elevators = parse_domain(
         """

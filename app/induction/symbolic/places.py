@@ -37,7 +37,9 @@ def place_name(name: str) -> str | None:
     return None if not s or s in PLACEHOLDER_NAMES else s
 
 
-def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
+def signature_named(
+    domain: Domain, action: Action, classes: frozenset[str] = frozenset()
+) -> frozenset[Literal]:
     """A relation whose every argument is named as the predicate names that place: ``(at
     ?v ?n1)`` in nomystery's drive, where the skeleton declares ``(at ?v ?n)``. A reader
     takes it for the fact the action is about (on the untyped benchmark domains two such
@@ -49,6 +51,14 @@ def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
     floor, as the skeleton's ``(lift-at ?lift ?floor)`` and ``(passengers ?lift ?n)``
     name them). There an abbreviation names a place too (``?f`` for ``?floor``): the type
     already says what the place holds.
+
+    Without types, nothing else says what a parameter is, so there a name that extends
+    the declared one speaks too (``?key`` for ``?k``), and so does a one-place fact that
+    is not a class (``classes``, read by their own model): grid's unlock reads ``(holding
+    ?key)`` and ``(key-shape ?key ?shape)`` from ``(holding ?k)`` and ``(key-shape ?k
+    ?s)``. Over the untyped benchmark domains eight such one-place facts in eleven are
+    preconditions, and five such relations in nine. (Grid's unlock was tried holding
+    nothing in 109 of 132 failures; seed 2 never opened a lock.)
 
     A relation named after an action is read by that name alone: RTFM's ``up(?from ?to)``
     reads ``(up ?from ?to)`` as its own (``sampler._action_named``), not ``(down ?from
@@ -64,11 +74,12 @@ def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
         atom = literal.atom
         names = declared[atom.predicate]  # candidates come from the declared predicates
         if (
-            len(atom.args) >= 2
+            (len(atom.args) >= 2 or (untyped and atom.args and atom.predicate not in classes))
             and stem(atom.predicate) not in actions
             and (untyped or shared.intersection(atom.args))
             and all(
-                arg in params and _names(place_name(arg), name, abbreviated=not untyped)
+                arg in params
+                and _names(place_name(arg), name, abbreviated=not untyped, extended=untyped)
                 for arg, name in zip(atom.args, names, strict=True)
             )
         ):
@@ -76,15 +87,22 @@ def signature_named(domain: Domain, action: Action) -> frozenset[Literal]:
     return frozenset(out)
 
 
-def _names(parameter: str | None, place: str | None, *, abbreviated: bool) -> bool:
+def _names(
+    parameter: str | None, place: str | None, *, abbreviated: bool, extended: bool = False
+) -> bool:
     """Whether a parameter's stem names a place: the same name, or (``abbreviated``) its
-    start (``?f`` for ``?floor``). Not a longer name (``?curbsrc`` for ``?curb``): its
-    role is one the place does not name, so in parking's ``(at-curb-num ?car ?curb)`` the
-    source and the destination curb would both read as the car's. A placeholder (None:
+    start (``?f`` for ``?floor``), or (``extended``) a longer one (``?key`` for ``?k``).
+    With types, not a longer name (``?curbsrc`` for ``?curb``): its role is one the place
+    does not name, so in parking's ``(at-curb-num ?car ?curb)`` the source and the
+    destination curb would both read as the car's. A placeholder (None:
     ``?a``, ``?o``) names nothing, not even the start of ``?agent``."""
     if place is None or not parameter:
         return False
-    return parameter == place or (abbreviated and place.startswith(parameter))
+    return (
+        parameter == place
+        or (abbreviated and place.startswith(parameter))
+        or (extended and parameter.startswith(place))
+    )
 
 
 def place_classes(

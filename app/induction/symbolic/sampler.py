@@ -878,7 +878,7 @@ class _Schema:
         # literal is a precondition with a small chance, more when the predicate is named
         # like its parameter; every failure says one of the literals false then was one.
         placed, initials = _classes_named(domain, action, classes, placed or {})
-        signed = signature_named(domain, action)
+        signed = signature_named(domain, action, classes.names if classes else frozenset())
         capabilities = named_capabilities(domain, action)
         prior = [
             NAMED_PRIOR
