@@ -11,12 +11,15 @@ from app.induction.modules import SamplingContext
 from app.induction.symbolic.approach import way_to_test
 from app.induction.symbolic.places import signature_named
 from app.induction.symbolic.sampler import (
+    CHAINED_AFTER,
     NAMED_PRIOR,
     RETRIES_UNDER_MASK,
     SIGNATURE_PRIOR,
     _approach_test,
+    _candidates,
     _compile,
     _Failures,
+    _fits,
     _initial_named,
     _local_to,
     _name_prior,
@@ -31,9 +34,11 @@ from app.induction.symbolic.sampler import (
     local_constants,
 )
 from app.induction.symbolic.semantics import propose_semantics
+from app.pddl.grounding import ObjectTable
 from app.pddl.model import Atom, Domain, GroundAction, Problem, TypedName
-from app.pddl.parser import parse_domain
+from app.pddl.parser import parse_domain, parse_problem
 from app.pddl.simulator import Simulator
+from tests.conftest import BENCHMARKS
 
 # Untyped, parameters named ?x ?y ?z: nothing but the observations says which object is what.
 DOMAIN = parse_domain(
@@ -869,3 +874,60 @@ def test_with_types_the_place_names_speak_only_where_the_types_leave_a_choice() 
     schema = _Schema(elevators, elevators.action("up"), None, [], frozenset())
     prior = {str(lit.formula()): p for lit, p in zip(schema.literals, schema.prior, strict=True)}
     assert prior["(up ?from ?to)"] == NAMED_PRIOR
+
+
+def test_a_true_atom_binds_a_literal_where_its_objects_fit_what_is_bound() -> None:
+    allowed = [frozenset({"p1"}), frozenset({"c1", "c2"}), frozenset({"c1", "c2"})]
+    assert _fits(("p1", "c1"), (0, 1), {}, allowed)
+    assert not _fits(("c1", "c1"), (0, 1), {}, allowed)  # c1 is no object of the first
+    assert _fits(("c1", "c2"), (1, 2), {1: "c1"}, allowed)
+    assert not _fits(("c2", "c1"), (1, 2), {1: "c1"}, allowed)  # ?1 is c1 already
+    assert not _fits(("c1",), (2,), {0: "p1", 1: "c1"}, allowed)  # c1 is ?1's
+    assert not _fits(("c1", "c1"), (1, 2), {}, allowed)  # one object for two parameters
+    assert _fits(("c1", "home"), (1, "home"), {}, allowed)  # a constant is itself
+    assert not _fits(("c1", "away"), (1, "home"), {}, allowed)
+
+
+def test_groundings_built_along_true_atoms_find_the_push_the_beam_never_builds() -> None:
+    # Sokoban's p01 with the player above the stone in 4-4, the cell below it clear: the
+    # one push that works is built by chaining true atoms, (at ?p ?ppos) to
+    # (move-dir ?ppos ?from ?dir) to (at ?s ?from) and on; the beam, judging partial
+    # groundings by their literals alone, cuts it before (move-dir ...) is read.
+    folder = BENCHMARKS / "sokoban"
+    skeleton = parse_domain((folder / "domain.pddl").read_text()).skeleton()
+    problem = parse_problem((folder / "p01.pddl").read_text())
+    player, above = Atom("at", ("player-01", "pos-6-4")), Atom("at", ("player-01", "pos-4-3"))
+    state = problem.init - {player, Atom("clear", ("pos-4-3",))}
+    keys = _state_keys(frozenset(state | {above, Atom("clear", ("pos-6-4",))}))
+    push = skeleton.action("push-to-nongoal")
+    table = ObjectTable(skeleton, problem)
+    works = GroundAction(
+        "push-to-nongoal", ("player-01", "stone-01", "pos-4-3", "pos-4-4", "pos-4-5", "dir-down")
+    )
+    schemas = [_Schema(skeleton, push, None, [], frozenset(), seed=s) for s in range(20)]
+    assert not any(works in schema.beam(push, table, keys) for schema in schemas)
+    assert [s for s, schema in enumerate(schemas) if works in schema.chained(push, table, keys)]
+    # Each seed builds the same groundings in the same state.
+    assert schemas[0].chained(push, table, keys) == schemas[0].chained(push, table, keys)
+
+
+def test_groundings_are_built_along_true_atoms_only_once_the_action_failed_often() -> None:
+    folder = BENCHMARKS / "sokoban"
+    skeleton = parse_domain((folder / "domain.pddl").read_text()).skeleton()
+    problem = parse_problem((folder / "p01.pddl").read_text())
+    push = skeleton.action("push-to-nongoal")
+    table = ObjectTable(skeleton, problem)
+    keys = _state_keys(problem.init)
+    here = Snapshot(problem.init)
+    wrong = GroundAction(
+        "push-to-nongoal", ("player-01", "stone-01", "pos-2-2", "pos-2-3", "pos-2-4", "dir-down")
+    )
+
+    def candidates(failures: int) -> list[GroundAction]:
+        failed = [Transition(wrong, here, here)] * failures
+        schema = _Schema(skeleton, push, None, failed, frozenset())
+        beam = schema.beam(push, table, keys)
+        return [g for g in _candidates(schema, push, {}, table, keys) if g not in beam]
+
+    assert candidates(CHAINED_AFTER - 1) == []
+    assert candidates(CHAINED_AFTER)  # the chained groundings join the beam's

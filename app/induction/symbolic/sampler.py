@@ -17,6 +17,7 @@ import itertools
 import math
 import random
 import re
+import zlib
 from collections import Counter
 from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import replace
@@ -89,6 +90,11 @@ from app.planner import plan
 MAX_GROUNDINGS = 250  # per action schema and step, sampled with the seed when there are more
 RESAMPLES = 3
 BEAM_WIDTH = 12  # groundings built by beam search per action schema and step
+CHAINED_SAMPLES = 16  # groundings built along true atoms per untried action schema and step
+# Failures of an untried action before its groundings are also built along true atoms:
+# offered from the first step, they cost grid, childsnack and nomystery their goals (76/90;
+# bench/results/explorer-chained.md), which their actions reach in fewer failures.
+CHAINED_AFTER = 100
 ENUMERATED_GROUNDINGS = 3000  # a class assignment's groundings judged one by one at most
 
 
@@ -746,6 +752,7 @@ def _schemas(
             gates,
             fluents,
             placed.get(action.name, {}),
+            context.seed,
         )
         for action in context.skeleton.actions
     }
@@ -758,11 +765,14 @@ def _candidates(
     table: ObjectTable,
     keys: set[_Key],
 ) -> list[GroundAction]:
-    """The sampled groundings of the action, those the beam builds as most satisfied, and
-    where the places named classes, the likeliest under each likely class assignment."""
+    """The sampled groundings of the action, those the beam builds as most satisfied, those
+    built along true atoms once it failed often (``CHAINED_AFTER``), and where the places
+    named classes, the likeliest under each likely class assignment."""
     candidates = list(groundings.get(action.name, ()))
     sampled = set(candidates)
     built = schema.beam(action, table, keys)
+    if schema.failed >= CHAINED_AFTER:
+        built += schema.chained(action, table, keys)
     if schema.kinds is not None:
         for allowed in schema.kinds.object_sets(action, table):
             built += schema.likeliest(action, table, keys, allowed)
@@ -838,8 +848,10 @@ class _Schema:
         gates: Gates | None = None,
         fluents: frozenset[str] | None = None,
         placed: Mapping[str, str] | None = None,
+        seed: int = 0,
     ) -> None:
         self.hypothesis = hypothesis
+        self.seed = seed
         self.recent = recent
         self.kinds: KindModel | None = None  # where the places named classes (places.py)
         # What the names say the action makes, where the goal asks for it (see names.py).
@@ -851,6 +863,7 @@ class _Schema:
         ]
         candidates = candidate_literals(domain, action, negative=False, equality=False)
         own = [f for f in failures if f.action.name == action.name]
+        self.failed = len(own)
         # Positive literals only: an action that changed nothing may have succeeded with no
         # effect to show (a lift stopping where nobody waits), and "it needed (not p)" read
         # from such a no-op would prune the very groundings that work.
@@ -1044,6 +1057,80 @@ class _Schema:
             beams = grown[:width]
         return [GroundAction(action.name, args) for _, args in beams]
 
+    def chained(
+        self,
+        action: Action,
+        table: ObjectTable,
+        keys: set[_Key],
+        samples: int = CHAINED_SAMPLES,
+    ) -> list[GroundAction]:
+        """For an action never seen to work, groundings built along true atoms: a literal
+        over a parameter bound already (any literal, at first) takes the objects of a true
+        atom of its predicate that fits, at random, until every parameter is bound (the
+        rest at random). A beam judges a partial grounding by its literals alone and cuts
+        it before the relation that would single it out is bound: sokoban's one push of a
+        stone into a clear cell was never built in 200 steps, its (move-dir ?from ?to ?dir)
+        read last."""
+        if self.known:
+            return []
+        params = action.parameters
+        index = {p.name: i for i, p in enumerate(params)}
+        allowed = [frozenset(table.of_types(p.types)) for p in params]
+        atoms, digest = _atoms_by_argument(keys)
+        relations = [
+            (lit.atom.predicate, tuple(index.get(a, a) for a in lit.atom.args))
+            for lit in self.literals
+            if lit.positive
+            and not lit.equality
+            and (lit.atom.predicate, -1, "") in atoms
+            and any(a in index for a in lit.atom.args)
+        ]
+        over: dict[int, list[int]] = {i: [] for i in range(len(params))}
+        for r, (_, slots) in enumerate(relations):
+            for slot in {s for s in slots if isinstance(s, int)}:
+                over[slot].append(r)
+        # Seeded by the loop's seed and the state: the same groundings in the same case.
+        rng = random.Random(f"{action.name}/{self.seed}/{digest}")
+        out: dict[tuple[str, ...], None] = {}
+        for _ in range(samples if relations else 0):
+            bound: dict[int, str] = {}
+            drawn = [False] * len(relations)
+            linked: list[int] = []  # the relations over a parameter bound already
+            rest = list(range(len(relations)))
+            while len(bound) < len(params):
+                pick = _draw(linked, drawn, rng)
+                pick = _draw(rest, drawn, rng) if pick is None else pick
+                if pick is None:
+                    break
+                predicate, slots = relations[pick]
+                known = [
+                    (k, bound[s]) for k, s in enumerate(slots) if isinstance(s, int) and s in bound
+                ]
+                if len(known) == len({s for s in slots if isinstance(s, int)}):
+                    continue  # binds nothing new
+                pool = min(
+                    (atoms.get((predicate, k, obj), ()) for k, obj in known),
+                    key=len,
+                    default=atoms[(predicate, -1, "")],
+                )
+                fits = [args for args in pool if _fits(args, slots, bound, allowed)]
+                if fits:
+                    for place, obj in zip(slots, rng.choice(fits), strict=True):
+                        if isinstance(place, int) and place not in bound:
+                            bound[place] = obj
+                            linked += over[place]
+            used = set(bound.values())
+            for i in range(len(params)):
+                if i not in bound:
+                    free = sorted(allowed[i] - used) or sorted(allowed[i])
+                    if not free:
+                        break
+                    bound[i] = rng.choice(free)
+                    used.add(bound[i])
+            if len(bound) == len(params):
+                out[tuple(bound[i] for i in range(len(params)))] = None
+        return [GroundAction(action.name, args) for args in out]
+
     def likeliest(
         self,
         action: Action,
@@ -1136,6 +1223,56 @@ class _Schema:
         parameter together (see ``kind_of``)."""
         kinds = {self.kind_of[i] for i in false if self.kind_of[i] is not None}
         return sum(1 for i in false if self.kind_of[i] is None) + len(kinds)
+
+
+def _draw(pool: list[int], drawn: list[bool], rng: random.Random) -> int | None:
+    """A random index of ``pool`` not drawn before, marked drawn (and taken out of the
+    pool, with those drawn before); None when none is left."""
+    while pool:
+        k = rng.randrange(len(pool))
+        pool[k], pool[-1] = pool[-1], pool[k]
+        r = pool.pop()
+        if not drawn[r]:
+            drawn[r] = True
+            return r
+    return None
+
+
+def _index_by_argument(
+    keys: set[_Key],
+) -> tuple[dict[tuple[str, int, str], list[tuple[str, ...]]], int]:
+    """A state's atoms by predicate (at ``(p, -1, "")``) and by predicate, position and
+    object, in a fixed order; and a digest of the state, to seed by."""
+    ordered = sorted(keys)
+    index: dict[tuple[str, int, str], list[tuple[str, ...]]] = {}
+    for predicate, args in ordered:
+        index.setdefault((predicate, -1, ""), []).append(args)
+        for k, obj in enumerate(args):
+            index.setdefault((predicate, k, obj), []).append(args)
+    return index, zlib.crc32(repr(ordered).encode())
+
+
+def _fits(
+    args: tuple[str, ...],
+    slots: tuple[int | str, ...],
+    bound: Mapping[int, str],
+    allowed: Sequence[frozenset[str]],
+) -> bool:
+    """Whether a true atom's ``args`` can bind a literal's ``slots`` (parameter positions,
+    or constants) given what is ``bound``: each bound one the same object, each new one an
+    object of its type not bound elsewhere, a constant itself."""
+    taken = set(bound.values())
+    new: dict[int, str] = {}
+    for s, obj in zip(slots, args, strict=True):
+        if isinstance(s, str):
+            if obj != s:
+                return False
+        elif s in bound:
+            if bound[s] != obj:
+                return False
+        elif new.setdefault(s, obj) != obj or obj not in allowed[s] or obj in taken:
+            return False
+    return len(set(new.values())) == len(new)
 
 
 def _classes_named(
@@ -1555,6 +1692,7 @@ class _LastOnly(Generic[_In, _Out]):
 _state_keys = _LastOnly(_keys_of)
 _by_object = _LastOnly(_index_by_object)
 _by_name = _LastOnly(_group_by_name)
+_atoms_by_argument = _LastOnly(_index_by_argument)
 
 
 def _value(c: _Compiled, args: tuple[str, ...], keys: set[_Key]) -> bool:
