@@ -93,9 +93,10 @@ BEAM_WIDTH = 12  # groundings built by beam search per action schema and step
 CHAINED_SAMPLES = 16  # groundings built along true atoms per untried action schema and step
 # Failures of an untried action before its groundings are also built along true atoms:
 # offered from the first step, they cost grid, childsnack and nomystery their goals (76/90;
-# bench/results/explorer-chained.md); after 50 or 100 failures every goal was kept, with
-# F1 0.841 and 0.835 (induction-full-seeds012-chained-after50.md and -after.md).
-CHAINED_AFTER = 50
+# bench/results/explorer-chained.md). After 100 failures every goal is kept, F1 0.835 (and
+# masked 0.782, 66/90); after 50, F1 0.841 but masked 0.777, 65/90, driverlog's board-truck
+# never working on masked seed 2 (induction-*-seeds012-chained-after*.md, *-5e2d64a.md).
+CHAINED_AFTER = 100
 ENUMERATED_GROUNDINGS = 3000  # a class assignment's groundings judged one by one at most
 
 
