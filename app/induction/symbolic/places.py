@@ -57,8 +57,8 @@ def signature_named(
     is not a class (``classes``, read by their own model): grid's unlock reads ``(holding
     ?key)`` and ``(key-shape ?key ?shape)`` from ``(holding ?k)`` and ``(key-shape ?k
     ?s)``. Over the untyped benchmark domains eight such one-place facts in eleven are
-    preconditions, and five such relations in nine. (Grid's unlock was tried holding
-    nothing in 109 of 132 failures; seed 2 never opened a lock.)
+    preconditions, and five such relations in nine. (Before, grid's unlock was tried
+    holding nothing in 109 of its 132 failures on seed 1; seed 2 never opened a lock.)
 
     A relation named after an action is read by that name alone: RTFM's ``up(?from ?to)``
     reads ``(up ?from ?to)`` as its own (``sampler._action_named``), not ``(down ?from
