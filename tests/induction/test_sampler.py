@@ -878,14 +878,18 @@ def test_with_types_the_place_names_speak_only_where_the_types_leave_a_choice() 
 
 def test_a_true_atom_binds_a_literal_where_its_objects_fit_what_is_bound() -> None:
     allowed = [frozenset({"p1"}), frozenset({"c1", "c2"}), frozenset({"c1", "c2"})]
-    assert _fits(("p1", "c1"), (0, 1), {}, allowed)
-    assert not _fits(("c1", "c1"), (0, 1), {}, allowed)  # c1 is no object of the first
-    assert _fits(("c1", "c2"), (1, 2), {1: "c1"}, allowed)
-    assert not _fits(("c2", "c1"), (1, 2), {1: "c1"}, allowed)  # ?1 is c1 already
-    assert not _fits(("c1",), (2,), {0: "p1", 1: "c1"}, allowed)  # c1 is ?1's
-    assert not _fits(("c1", "c1"), (1, 2), {}, allowed)  # one object for two parameters
-    assert _fits(("c1", "home"), (1, "home"), {}, allowed)  # a constant is itself
-    assert not _fits(("c1", "away"), (1, "home"), {}, allowed)
+
+    def fits(args: tuple[str, ...], slots: tuple[int | str, ...], bound: dict[int, str]) -> bool:
+        return _fits(args, slots, bound, set(bound.values()), allowed)
+
+    assert fits(("p1", "c1"), (0, 1), {})
+    assert not fits(("c1", "c1"), (0, 1), {})  # c1 is no object of the first
+    assert fits(("c1", "c2"), (1, 2), {1: "c1"})
+    assert not fits(("c2", "c1"), (1, 2), {1: "c1"})  # ?1 is c1 already
+    assert not fits(("c1",), (2,), {0: "p1", 1: "c1"})  # c1 is ?1's
+    assert not fits(("c1", "c1"), (1, 2), {})  # one object for two parameters
+    assert fits(("c1", "home"), (1, "home"), {})  # a constant is itself
+    assert not fits(("c1", "away"), (1, "home"), {})
 
 
 def test_groundings_built_along_true_atoms_find_the_push_the_beam_never_builds() -> None:

@@ -1115,7 +1115,8 @@ class _Schema:
                     key=len,
                     default=atoms[(predicate, -1, "")],
                 )
-                fits = [args for args in pool if _fits(args, slots, bound, allowed)]
+                taken = set(bound.values())
+                fits = [args for args in pool if _fits(args, slots, bound, taken, allowed)]
                 if fits:
                     for place, obj in zip(slots, rng.choice(fits), strict=True):
                         if isinstance(place, int) and place not in bound:
@@ -1258,12 +1259,13 @@ def _fits(
     args: tuple[str, ...],
     slots: tuple[int | str, ...],
     bound: Mapping[int, str],
+    taken: Collection[str],
     allowed: Sequence[frozenset[str]],
 ) -> bool:
     """Whether a true atom's ``args`` can bind a literal's ``slots`` (parameter positions,
-    or constants) given what is ``bound``: each bound one the same object, each new one an
-    object of its type not bound elsewhere, a constant itself."""
-    taken = set(bound.values())
+    or constants) given what is ``bound`` (``taken``: its objects, passed in since one pick
+    judges a whole pool of atoms): each bound one the same object, each new one an object
+    of its type not bound elsewhere, a constant itself."""
     new: dict[int, str] = {}
     for s, obj in zip(slots, args, strict=True):
         if isinstance(s, str):
